@@ -1,0 +1,224 @@
+//! Observables (MODEL.md section 5): the order parameter Phi (Eqs. 6, 7) and the 1D
+//! agglutination measure x_ave^L (Eq. 8) with its MSD. They only read the state.
+
+use crate::error::{Error, Field};
+use crate::params::{Species, LARGE, SMALL};
+use crate::system::System;
+use crate::torus::Torus;
+
+/// Phi of Eq. 7 from a field sigma of M x M cells, `sigma[i + M j]` with i along x (the
+/// oscillation) and j along y.
+///
+/// Uses sum_k sum_i s_i s_{i+k} = (sum_i s_i)^2 (k over all M lags, k = 0 included):
+/// Phi = sum_j (sum_i s_ij)^2 / (M^2 sum_i s_ij^2) - sum_i (sum_j s_ij)^2 / (M^2 sum_j s_ij^2).
+/// A row or column whose sum of squares is zero contributes 0.
+pub fn order_parameter_of_field(sigma: &[f64], m: usize) -> f64 {
+    order_parameter_with(m, |c| sigma[c])
+}
+
+/// Eq. 7 for a field given cell by cell (`sigma(i + M j)`).
+fn order_parameter_with(m: usize, sigma: impl Fn(usize) -> f64) -> f64 {
+    let m2 = (m * m) as f64;
+    // Correlation along x within each row j, then along y within each column i.
+    let band = |index: &dyn Fn(usize) -> usize| {
+        let (mut sum, mut sum_sq) = (0.0, 0.0);
+        for k in 0..m {
+            let s = sigma(index(k));
+            sum += s;
+            sum_sq += s * s;
+        }
+        if sum_sq > 0.0 {
+            sum * sum / (m2 * sum_sq)
+        } else {
+            0.0
+        }
+    };
+    let mut along_x = 0.0;
+    for j in 0..m {
+        along_x += band(&|i| i + m * j);
+    }
+    let mut along_y = 0.0;
+    for i in 0..m {
+        along_y += band(&|j| i + m * j);
+    }
+    along_x - along_y
+}
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
+    /// Order parameter Phi (Eq. 7) on an M x M grid (M = 40 in the paper), 2D only.
+    /// Particles are binned exactly from their fixed-point coordinates. Needs 2 M^2 <= G
+    /// (it borrows the cell grid's scratch storage, which holds nothing between steps).
+    pub fn order_parameter(&mut self, m: usize) -> Result<f64, Error> {
+        if D != 2 {
+            return Err(Error::WrongDimension { needs: 2, have: D });
+        }
+        if m == 0 {
+            return Err(Error::NotPositive {
+                field: Field::Cells,
+                value: 0.0,
+            });
+        }
+        let cells = m.saturating_mul(m);
+        if cells > G / 2 {
+            return Err(Error::GridCapacityExceeded {
+                requested: cells.saturating_mul(2),
+                capacity: G,
+            });
+        }
+        let counts = &mut self.nbr.cell_head[..2 * cells];
+        for c in counts.iter_mut() {
+            *c = 0;
+        }
+        for i in 0..self.len {
+            let q = self.pos[i];
+            let c = Torus::bin(q[0], m) + m * Torus::bin(q[D - 1], m);
+            counts[2 * c + self.species[i] as usize] += 1;
+        }
+        let d_l = self.params.species[LARGE].diameter;
+        let d_s = self.params.species[SMALL].diameter;
+        let (area_l, area_s) = (d_l * d_l, d_s * d_s);
+        let counts = &*counts;
+        Ok(order_parameter_with(m, |c| {
+            counts[2 * c] as f64 * area_l - counts[2 * c + 1] as f64 * area_s
+        }))
+    }
+
+    /// Span of the L particles along the 1D line divided by N_L - 1:
+    /// ([x^L_{N_L} - x^L_1] mod W) / (N_L - 1), the integrand of Eq. 8. L particles are
+    /// numbered in index order (the block state numbers them along the block).
+    pub fn large_spacing(&self) -> Result<f64, Error> {
+        if D != 1 {
+            return Err(Error::WrongDimension { needs: 1, have: D });
+        }
+        let mut first = None;
+        let mut last = 0u64;
+        let mut count = 0usize;
+        for i in 0..self.len {
+            if self.species[i] == Species::Large as u8 {
+                first.get_or_insert(self.pos[i][0]);
+                last = self.pos[i][0];
+                count += 1;
+            }
+        }
+        match first {
+            Some(first) if count >= 2 => {
+                let span = last.wrapping_sub(first) as f64 * self.torus.unit;
+                Ok(span / (count - 1) as f64)
+            }
+            _ => Err(Error::TooFewParticles {
+                needed: 2,
+                have: count,
+            }),
+        }
+    }
+}
+
+/// Running averages over the window [tau, T] for the 1D system: x_ave^L (Eq. 8) and the MSD.
+///
+/// Sampled once per step for every step n from round(tau/dt) to round(T/dt) (both ends
+/// included), so the integral of Eq. 8 over (T - tau) is the mean of the samples
+/// (rectangle rule, error O(dt)).
+///
+/// **MSD**, as shaketray defines it (the paper does not): with o_i(t) = (x^L_i - x^L_1) mod W
+/// the offset of the i-th L particle from the first along the line, c(t) their mean (the L
+/// block's centre of mass relative to L_1) and p_i(t) = o_i(t) - c(t), the squared
+/// displacement at t is (1/N_L) sum_i (p_i(t) - p_i(tau))^2, and the MSD is its mean over
+/// the window: how far the L particles wander relative to the block's centre of mass.
+/// It holds at most `L` L particles.
+#[derive(Clone, Debug)]
+pub struct AgglutinationMeter<const L: usize> {
+    start_step: u64,
+    end_step: u64,
+    samples: u64,
+    spacing_sum: f64,
+    msd_sum: f64,
+    reference: heapless::Vec<f64, L>,
+}
+
+impl<const L: usize> AgglutinationMeter<L> {
+    /// A meter for the window [tau, end] in seconds, for time step dt.
+    pub fn new(tau: f64, end: f64, dt: f64) -> Result<Self, Error> {
+        if !(tau.is_finite() && end.is_finite() && tau >= 0.0 && end >= tau && dt > 0.0) {
+            return Err(Error::NotPositive {
+                field: Field::Window,
+                value: end - tau,
+            });
+        }
+        Ok(AgglutinationMeter {
+            start_step: libm::round(tau / dt) as u64,
+            end_step: libm::round(end / dt) as u64,
+            samples: 0,
+            spacing_sum: 0.0,
+            msd_sum: 0.0,
+            reference: heapless::Vec::new(),
+        })
+    }
+
+    /// Add the current state if its step lies in the window.
+    pub fn sample<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        sys: &System<1, N, G, P>,
+    ) -> Result<(), Error> {
+        let n = sys.step_count();
+        if n < self.start_step || n > self.end_step {
+            return Ok(());
+        }
+        let spacing = sys.large_spacing()?;
+        // Offsets from L_1 and their mean.
+        let coords = sys.coordinates();
+        let species = sys.species_codes();
+        let unit = sys.torus().unit;
+        let mut first = None;
+        let mut count = 0usize;
+        let mut mean = 0.0;
+        for (q, &s) in coords.iter().zip(species) {
+            if s == Species::Large as u8 {
+                let f = *first.get_or_insert(q[0]);
+                mean += q[0].wrapping_sub(f) as f64 * unit;
+                count += 1;
+            }
+        }
+        if count > L {
+            return Err(Error::CapacityExceeded {
+                requested: count,
+                capacity: L,
+            });
+        }
+        mean /= count as f64;
+        let first = first.unwrap_or(0);
+        let fill = self.reference.is_empty();
+        let mut sq = 0.0;
+        let mut k = 0;
+        for (q, &s) in coords.iter().zip(species) {
+            if s == Species::Large as u8 {
+                let p = q[0].wrapping_sub(first) as f64 * unit - mean;
+                if fill {
+                    // Cannot fail: count <= L was checked.
+                    let _ = self.reference.push(p);
+                }
+                let d = p - self.reference[k];
+                sq += d * d;
+                k += 1;
+            }
+        }
+        self.samples += 1;
+        self.spacing_sum += spacing;
+        self.msd_sum += sq / count as f64;
+        Ok(())
+    }
+
+    /// Samples taken so far.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// x_ave^L: the mean of the L spacing over the window so far (None before any sample).
+    pub fn mean_spacing(&self) -> Option<f64> {
+        (self.samples > 0).then(|| self.spacing_sum / self.samples as f64)
+    }
+
+    /// The MSD defined above, cm^2 (None before any sample).
+    pub fn msd(&self) -> Option<f64> {
+        (self.samples > 0).then(|| self.msd_sum / self.samples as f64)
+    }
+}

@@ -1,0 +1,362 @@
+//! The random initial state (MODEL.md section 4): uniform random positions, then FIRE
+//! minimisation of the harmonic overlap energy until every overlap is under the tolerance.
+//!
+//! Random sequential addition jams near 0.55 total area fraction; relaxing a fully random
+//! start reaches the paper's densest grid points (0.85). FIRE is the minimiser of Bitzek et
+//! al., PRL 97, 170201 (2006), with unit masses and unit stiffness; every operation is a
+//! fixed sequence of IEEE-754 operations, so a seed gives the same state everywhere.
+
+use crate::contact::{contact_force, Contact, PairLaw};
+use crate::error::{Error, Field};
+use crate::params::{Counts, Params, Species};
+use crate::rng::SplitMix64;
+use crate::system::System;
+use crate::torus::Torus;
+
+/// How hard the placement tries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlacementOptions {
+    /// Largest overlap allowed in the result, as a fraction of the pair's smaller
+    /// diameter (MODEL.md: 1%, i.e. 5e-3 cm for pairs with an S particle, 1e-2 cm for L-L
+    /// pairs).
+    pub tolerance_fraction: f64,
+    /// Relaxation iterations before giving up.
+    pub max_iterations: u32,
+}
+
+impl Default for PlacementOptions {
+    fn default() -> Self {
+        PlacementOptions {
+            tolerance_fraction: 0.01,
+            max_iterations: 100_000,
+        }
+    }
+}
+
+/// What the placement did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlacementReport {
+    /// FIRE iterations run.
+    pub iterations: u32,
+    /// Largest pair overlap left, cm.
+    pub max_overlap: f64,
+    /// Largest pair overlap left relative to the pair's smaller diameter (what the
+    /// tolerance bounds).
+    pub max_overlap_fraction: f64,
+}
+
+// Inflation schedule: diameters from 95% back to 100% in 20 stages.
+const INFLATION_START: f64 = 0.92;
+const INFLATION_STAGES: u32 = 20;
+const JIGGLE: f64 = 0.5;
+
+// FIRE constants (Bitzek et al. 2006), in units where k = 1 and m = 1.
+const FIRE_DT_START: f64 = 0.05;
+const FIRE_DT_MAX: f64 = 0.5;
+const FIRE_N_MIN: u32 = 5;
+const FIRE_F_INC: f64 = 1.1;
+const FIRE_F_DEC: f64 = 0.5;
+const FIRE_ALPHA_START: f64 = 0.1;
+const FIRE_F_ALPHA: f64 = 0.99;
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
+    /// Random, non-overlapping (to the tolerance) state at rest, deterministic from `seed`.
+    /// L particles are numbered 0..N_L, S particles after them.
+    ///
+    /// A density the relaxation cannot bring under the tolerance is
+    /// [`Error::PlacementFailed`]; the system is then left empty, never overlapping.
+    pub fn init_random(
+        &mut self,
+        params: &Params,
+        counts: Counts,
+        seed: u64,
+        options: &PlacementOptions,
+    ) -> Result<PlacementReport, Error> {
+        let frac = options.tolerance_fraction;
+        if !frac.is_finite() {
+            return Err(Error::NotFinite {
+                field: Field::PlacementTolerance,
+                value: frac,
+            });
+        }
+        if !(frac > 0.0) {
+            return Err(Error::NotPositive {
+                field: Field::PlacementTolerance,
+                value: frac,
+            });
+        }
+        self.configure(params, counts.total())?;
+        let d_min = libm::fmin(params.species[0].diameter, params.species[1].diameter);
+        let mut rng = SplitMix64::new(seed);
+        for i in 0..self.len {
+            self.species[i] = if i < counts.large {
+                Species::Large
+            } else {
+                Species::Small
+            } as u8;
+            for a in 0..D {
+                self.pos[i][a] = rng.next_u64();
+            }
+        }
+        match self.relax_with_inflation(&mut rng, frac, 0.05 * d_min, options.max_iterations) {
+            Ok(report) => {
+                for v in self.vel[..self.len].iter_mut() {
+                    *v = [0.0; D];
+                }
+                self.start()?;
+                Ok(report)
+            }
+            Err(e) => {
+                self.len = 0;
+                Err(e)
+            }
+        }
+    }
+
+    /// FIRE on E = sum over touching pairs of overlap^2 / 2, using `vel` and `force` as
+    /// the minimiser's velocity and force; no particle moves more than `max_move` (cm) in
+    /// one iteration.
+    fn relax(
+        &mut self,
+        scale: f64,
+        tolerance: f64,
+        max_move: f64,
+        max_iterations: u32,
+    ) -> Result<PlacementReport, Error> {
+        let n = self.len;
+        // Overlap-only pair law at diameters scaled by `scale`: unit stiffness, no damping,
+        // no depth limit.
+        let mut laws = self.laws;
+        let mut inv_smaller = [[0.0; 2]; 2];
+        for (a, row) in laws.iter_mut().enumerate() {
+            for (b, law) in row.iter_mut().enumerate() {
+                let (da, db) = (
+                    self.params.species[a].diameter,
+                    self.params.species[b].diameter,
+                );
+                inv_smaller[a][b] = 1.0 / (scale * libm::fmin(da, db));
+                law.reach *= scale;
+                law.reach_sq = law.reach * law.reach;
+                law.damping = 0.0;
+                law.max_overlap = f64::INFINITY;
+            }
+        }
+        for v in self.vel[..n].iter_mut() {
+            *v = [0.0; D];
+        }
+        let mut dt = FIRE_DT_START;
+        let mut alpha = FIRE_ALPHA_START;
+        let mut since_negative = 0u32;
+        self.nbr.invalidate();
+        let mut lo = [0i64; D];
+        let mut hi = [0i64; D];
+        for iteration in 0..=max_iterations {
+            if !self.nbr.covers(lo, hi, self.torus.unit) {
+                if let Err(particle) = self.nbr.build(
+                    &self.pos[..n],
+                    &self.species[..n],
+                    &self.torus,
+                    &laws,
+                    self.max_reach,
+                    self.skin,
+                ) {
+                    return Err(Error::Crowded { step: 0, particle });
+                }
+            }
+            let (max_overlap, max_fraction) = self.overlap_forces(&laws, &inv_smaller);
+            if max_fraction <= tolerance {
+                return Ok(PlacementReport {
+                    iterations: iteration,
+                    max_overlap,
+                    max_overlap_fraction: max_fraction,
+                });
+            }
+            if iteration == max_iterations {
+                return Err(Error::PlacementFailed {
+                    max_overlap: max_fraction,
+                    tolerance,
+                    iterations: iteration,
+                });
+            }
+            // FIRE mixing: steer v towards F, then adapt dt and alpha.
+            let (mut power, mut v_sq, mut f_sq) = (0.0, 0.0, 0.0);
+            for i in 0..n {
+                for a in 0..D {
+                    power += self.force[i][a] * self.vel[i][a];
+                    v_sq += self.vel[i][a] * self.vel[i][a];
+                    f_sq += self.force[i][a] * self.force[i][a];
+                }
+            }
+            if power > 0.0 {
+                let scale = alpha * libm::sqrt(v_sq) / libm::sqrt(f_sq);
+                for i in 0..n {
+                    for a in 0..D {
+                        self.vel[i][a] = (1.0 - alpha) * self.vel[i][a] + scale * self.force[i][a];
+                    }
+                }
+                since_negative += 1;
+                if since_negative > FIRE_N_MIN {
+                    dt = libm::fmin(dt * FIRE_F_INC, FIRE_DT_MAX);
+                    alpha *= FIRE_F_ALPHA;
+                }
+            } else {
+                since_negative = 0;
+                dt *= FIRE_F_DEC;
+                alpha = FIRE_ALPHA_START;
+                for v in self.vel[..n].iter_mut() {
+                    *v = [0.0; D];
+                }
+            }
+            // Semi-implicit Euler, with each move capped at `max_move`.
+            lo = [i64::MAX; D];
+            hi = [i64::MIN; D];
+            for i in 0..n {
+                let mut step_sq = 0.0;
+                for a in 0..D {
+                    self.vel[i][a] += dt * self.force[i][a];
+                    step_sq += dt * self.vel[i][a] * dt * self.vel[i][a];
+                }
+                let shrink = if step_sq > max_move * max_move {
+                    max_move / libm::sqrt(step_sq)
+                } else {
+                    1.0
+                };
+                for a in 0..D {
+                    let q = self.torus.units(dt * self.vel[i][a] * shrink).unwrap_or(0);
+                    self.pos[i][a] = Torus::shift(self.pos[i][a], q);
+                }
+                let off = self.nbr.moved(i, &self.pos[i]);
+                for a in 0..D {
+                    lo[a] = lo[a].min(off[a]);
+                    hi[a] = hi[a].max(off[a]);
+                }
+            }
+        }
+        unreachable_report()
+    }
+
+    /// Relax the random start; where a direct quench jams above the tolerance (dense,
+    /// nearly monodisperse mixtures), shrink the particles and grow them back in small
+    /// steps, relaxing at each size: slow growth lets the packing order locally and reach
+    /// densities a quench cannot. The total iteration budget is `max_iterations`.
+    fn relax_with_inflation(
+        &mut self,
+        rng: &mut SplitMix64,
+        tolerance: f64,
+        max_move: f64,
+        max_iterations: u32,
+    ) -> Result<PlacementReport, Error> {
+        let direct_budget = max_iterations / 5;
+        let mut used = 0;
+        match self.relax(1.0, tolerance, max_move, direct_budget) {
+            Ok(report) => return Ok(report),
+            Err(Error::PlacementFailed { iterations, .. }) => used += iterations,
+            Err(e) => return Err(e),
+        }
+        let mut last_failure = Error::PlacementFailed {
+            max_overlap: f64::INFINITY,
+            tolerance,
+            iterations: used,
+        };
+        for stage in 0..=INFLATION_STAGES {
+            let scale =
+                INFLATION_START + (1.0 - INFLATION_START) * stage as f64 / INFLATION_STAGES as f64;
+            let budget = (max_iterations - used) / (INFLATION_STAGES + 1 - stage);
+            let stage_budget = if stage == INFLATION_STAGES {
+                max_iterations - used
+            } else {
+                budget
+            };
+            // Shake: a random kick of up to JIGGLE of the smaller radius unjams the packing.
+            let kick = JIGGLE * max_move * 10.0;
+            for i in 0..self.len {
+                for a in 0..D {
+                    let u = (rng.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0);
+                    let q = self.torus.units((2.0 * u - 1.0) * kick).unwrap_or(0);
+                    self.pos[i][a] = Torus::shift(self.pos[i][a], q);
+                }
+            }
+            self.nbr.invalidate();
+            match self.relax(scale, tolerance, max_move, stage_budget) {
+                Ok(report) => {
+                    used += report.iterations;
+                    if stage == INFLATION_STAGES {
+                        return Ok(PlacementReport {
+                            iterations: used,
+                            ..report
+                        });
+                    }
+                }
+                Err(Error::PlacementFailed {
+                    max_overlap,
+                    iterations,
+                    ..
+                }) => {
+                    used += iterations;
+                    last_failure = Error::PlacementFailed {
+                        max_overlap,
+                        tolerance,
+                        iterations: used,
+                    };
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Err(last_failure)
+    }
+
+    /// Harmonic overlap forces into `force`; returns the largest overlap (cm) and the
+    /// largest overlap relative to the pair's smaller diameter.
+    fn overlap_forces(
+        &mut self,
+        laws: &[[PairLaw; 2]; 2],
+        inv_smaller: &[[f64; 2]; 2],
+    ) -> (f64, f64) {
+        let n = self.len;
+        for f in self.force[..n].iter_mut() {
+            *f = [0.0; D];
+        }
+        let mut max_overlap = 0.0;
+        let mut max_fraction = 0.0;
+        for i in 0..n {
+            let si = self.species[i] as usize;
+            let mut fi = self.force[i];
+            for &j in self.nbr.row(i) {
+                let j = j as usize;
+                let mut dr = [0.0; D];
+                for a in 0..D {
+                    dr[a] = self.torus.displacement(self.pos[i][a], self.pos[j][a]);
+                }
+                let sj = self.species[j] as usize;
+                let law = &laws[si][sj];
+                let push = match contact_force(dr, [0.0; D], law, 1.0) {
+                    Contact::Apart => continue,
+                    Contact::Force(f, overlap) => {
+                        max_overlap = libm::fmax(max_overlap, overlap);
+                        max_fraction = libm::fmax(max_fraction, overlap * inv_smaller[si][sj]);
+                        f
+                    }
+                    // Coincident centres: push apart along x by a fixed, tiny amount.
+                    Contact::TooDeep(_) => {
+                        max_overlap = f64::INFINITY;
+                        max_fraction = f64::INFINITY;
+                        let mut f = [0.0; D];
+                        f[0] = 1e-3;
+                        f
+                    }
+                };
+                for a in 0..D {
+                    fi[a] += push[a];
+                    self.force[j][a] -= push[a];
+                }
+            }
+            self.force[i] = fi;
+        }
+        (max_overlap, max_fraction)
+    }
+}
+
+fn unreachable_report() -> Result<PlacementReport, Error> {
+    // The loop above returns at iteration == max_iterations at the latest.
+    Err(Error::NotReady)
+}

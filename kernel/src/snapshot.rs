@@ -1,0 +1,270 @@
+//! Snapshots: the whole state in a caller buffer, restored bit-exactly.
+//!
+//! Format version 1, all integers and f64 bit patterns little-endian:
+//!
+//! | offset | size | content |
+//! |---|---|---|
+//! | 0 | 8 | magic `SHAKETRY` |
+//! | 8 | 4 | format version (u32, 1) |
+//! | 12 | 4 | dimension D (u32) |
+//! | 16 | 8 | capacity N of the writing system (u64, informational) |
+//! | 24 | 8 | particle count n (u64) |
+//! | 32 | 8 | step count (u64) |
+//! | 40 | 112 | the 14 parameters, in the order of the state hash (f64) |
+//! | 152 | 8 | neighbour skin, cm (f64; affects speed only) |
+//! | 160 | 8 | overlap limit, smaller radii (f64; a safety check) |
+//! | 168 | n | species codes (u8: 0 = L, 1 = S) |
+//! | 168 + n | 8 D n | fixed-point coordinates, particle-major (u64) |
+//! | ... | 8 D n | velocities (f64) |
+//! | ... | 8 D n | carried forces (f64) |
+//! | end - 8 | 8 | FNV-1a 64 of every byte before it (u64) |
+//!
+//! A restore checks everything (length, magic, version, dimension, capacity, checksum,
+//! parameters, species codes) before it writes anything, so a refused snapshot leaves the
+//! system as it was.
+
+use crate::error::{Error, SnapshotError};
+use crate::hash::Fnv1a;
+use crate::params::{Params, SpeciesParams};
+use crate::system::{params_words, System};
+
+pub const MAGIC: &[u8; 8] = b"SHAKETRY";
+pub const FORMAT_VERSION: u32 = 1;
+const HEADER: usize = 168;
+
+/// Bytes of a snapshot of `n` particles in `d` dimensions.
+pub const fn snapshot_size(d: usize, n: usize) -> usize {
+    HEADER + n * (1 + 24 * d) + 8
+}
+
+struct Writer<'a> {
+    buf: &'a mut [u8],
+    at: usize,
+}
+
+impl Writer<'_> {
+    fn put(&mut self, bytes: &[u8]) {
+        self.buf[self.at..self.at + bytes.len()].copy_from_slice(bytes);
+        self.at += bytes.len();
+    }
+}
+
+struct Reader<'a> {
+    buf: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take<const K: usize>(&mut self) -> [u8; K] {
+        let mut out = [0; K];
+        out.copy_from_slice(&self.buf[self.at..self.at + K]);
+        self.at += K;
+        out
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take())
+    }
+    fn u64(&mut self) -> u64 {
+        u64::from_le_bytes(self.take())
+    }
+    fn f64(&mut self) -> f64 {
+        f64::from_bits(self.u64())
+    }
+}
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
+    /// Bytes needed for a snapshot of the current state.
+    pub fn snapshot_size(&self) -> usize {
+        snapshot_size(D, self.len)
+    }
+
+    /// Write the state into `buf`; returns the bytes written.
+    pub fn write_snapshot(&self, buf: &mut [u8]) -> Result<usize, Error> {
+        if !self.ready {
+            return Err(Error::NotReady);
+        }
+        let size = self.snapshot_size();
+        if buf.len() < size {
+            return Err(Error::BufferTooSmall {
+                needed: size,
+                have: buf.len(),
+            });
+        }
+        let n = self.len;
+        let mut w = Writer {
+            buf: &mut buf[..size],
+            at: 0,
+        };
+        w.put(MAGIC);
+        w.put(&FORMAT_VERSION.to_le_bytes());
+        w.put(&(D as u32).to_le_bytes());
+        w.put(&(N as u64).to_le_bytes());
+        w.put(&(n as u64).to_le_bytes());
+        w.put(&self.step.to_le_bytes());
+        for v in params_words(&self.params) {
+            w.put(&v.to_bits().to_le_bytes());
+        }
+        w.put(&self.skin.to_bits().to_le_bytes());
+        w.put(&self.overlap_limit.to_bits().to_le_bytes());
+        w.put(&self.species[..n]);
+        for q in &self.pos[..n] {
+            for c in q {
+                w.put(&c.to_le_bytes());
+            }
+        }
+        for block in [&self.vel[..n], &self.force[..n]] {
+            for v in block {
+                for c in v {
+                    w.put(&c.to_bits().to_le_bytes());
+                }
+            }
+        }
+        let mut h = Fnv1a::new();
+        h.bytes(&w.buf[..size - 8]);
+        w.put(&h.finish().to_le_bytes());
+        Ok(size)
+    }
+
+    /// Restore a state written by [`write_snapshot`](Self::write_snapshot). Stepping on
+    /// is bit-identical to never having stopped. On any error nothing is changed.
+    pub fn restore_snapshot(&mut self, buf: &[u8]) -> Result<(), Error> {
+        let header = decode_header::<D, N>(buf)?;
+        let n = header.len;
+        let mut r = Reader { buf, at: HEADER };
+        let codes = &buf[HEADER..HEADER + n];
+        if codes.iter().any(|&c| c > 1) {
+            return Err(SnapshotError::Invalid.into());
+        }
+        r.at += n;
+        // Everything is checked: from here on the system is overwritten.
+        self.configure(&header.params, n)
+            .map_err(|_| SnapshotError::Invalid)?;
+        self.skin = header.skin;
+        self.clamp_skin();
+        self.overlap_limit = header.overlap_limit;
+        self.apply_overlap_limit();
+        self.species[..n].copy_from_slice(codes);
+        for q in self.pos[..n].iter_mut() {
+            for c in q.iter_mut() {
+                *c = r.u64();
+            }
+        }
+        for v in self.vel[..n].iter_mut() {
+            for c in v.iter_mut() {
+                *c = r.f64();
+            }
+        }
+        for f in self.force[..n].iter_mut() {
+            for c in f.iter_mut() {
+                *c = r.f64();
+            }
+        }
+        self.step = header.step;
+        if let Err(e) = self.rebuild() {
+            self.len = 0;
+            return Err(e);
+        }
+        self.ready = true;
+        Ok(())
+    }
+}
+
+struct Header {
+    len: usize,
+    step: u64,
+    params: Params,
+    skin: f64,
+    overlap_limit: f64,
+}
+
+/// Check a snapshot's framing, checksum and parameters without touching any system.
+fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, SnapshotError> {
+    if buf.len() < 8 {
+        return Err(SnapshotError::Truncated);
+    }
+    if &buf[..8] != MAGIC {
+        return Err(SnapshotError::BadMagic);
+    }
+    if buf.len() < HEADER + 8 {
+        return Err(SnapshotError::Truncated);
+    }
+    let mut r = Reader { buf, at: 8 };
+    let version = r.u32();
+    if version != FORMAT_VERSION {
+        return Err(SnapshotError::Version {
+            found: version,
+            expected: FORMAT_VERSION,
+        });
+    }
+    let dim = r.u32();
+    if dim != D as u32 {
+        return Err(SnapshotError::Dimension {
+            found: dim,
+            expected: D as u32,
+        });
+    }
+    let _writer_capacity = r.u64();
+    let len = r.u64();
+    if len > N as u64 {
+        return Err(SnapshotError::Capacity {
+            found: len,
+            capacity: N as u64,
+        });
+    }
+    let len = len as usize;
+    let size = snapshot_size(D, len);
+    if buf.len() < size {
+        return Err(SnapshotError::Truncated);
+    }
+    if buf.len() > size {
+        return Err(SnapshotError::Invalid);
+    }
+    let mut h = Fnv1a::new();
+    h.bytes(&buf[..size - 8]);
+    let stored = u64::from_le_bytes(
+        buf[size - 8..]
+            .try_into()
+            .map_err(|_| SnapshotError::Truncated)?,
+    );
+    if h.finish() != stored {
+        return Err(SnapshotError::Checksum);
+    }
+    let step = r.u64();
+    let mut w = [0.0; 14];
+    for v in w.iter_mut() {
+        *v = r.f64();
+    }
+    let skin = r.f64();
+    let overlap_limit = r.f64();
+    let params = Params {
+        box_size: w[0],
+        dt: w[1],
+        stiffness: w[2],
+        amplitude: w[3],
+        frequency: w[4],
+        species: [
+            SpeciesParams {
+                mass: w[5],
+                diameter: w[6],
+                tray_friction: w[7],
+            },
+            SpeciesParams {
+                mass: w[8],
+                diameter: w[9],
+                tray_friction: w[10],
+            },
+        ],
+        restitution: [[w[11], w[12]], [w[12], w[13]]],
+    };
+    params.validate().map_err(|_| SnapshotError::Invalid)?;
+    if !(skin.is_finite() && skin > 0.0 && overlap_limit.is_finite() && overlap_limit > 0.0) {
+        return Err(SnapshotError::Invalid);
+    }
+    Ok(Header {
+        len,
+        step,
+        params,
+        skin,
+        overlap_limit,
+    })
+}

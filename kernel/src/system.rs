@@ -1,0 +1,771 @@
+//! The system: fixed-capacity state and the integrator (MODEL.md section 6).
+
+use crate::contact::{contact_force, Contact, PairLaw};
+use crate::error::{Error, Field};
+use crate::hash::Fnv1a;
+use crate::neighbours::Neighbours;
+use crate::params::{Counts, Params, Species, LARGE, SMALL};
+use crate::torus::Torus;
+use crate::tray::tray_velocity;
+
+/// Counters of work done, in the spirit of LAMMPS's end-of-run statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Counters {
+    /// Pairs in contact at the last force evaluation.
+    pub contacts: u64,
+    /// Pairs held in the neighbour list.
+    pub listed_pairs: u64,
+    /// Neighbour-list builds since initialisation.
+    pub neighbour_builds: u64,
+    /// Builds that overflowed the pair storage and fell back to an exact (skin 0) list.
+    pub neighbour_fallbacks: u64,
+    /// Largest pair overlap at the last force evaluation, cm.
+    pub deepest_overlap: f64,
+    /// Largest pair overlap at any force evaluation since initialisation, cm.
+    pub deepest_overlap_seen: f64,
+}
+
+/// A state given by the caller: from a file, another program or another engine.
+#[derive(Clone, Copy, Debug)]
+pub struct ExplicitState<'a, const D: usize> {
+    pub species: &'a [Species],
+    /// Positions, cm; any finite value (wrapped into [0, W)).
+    pub positions: &'a [[f64; D]],
+    /// Velocities, cm/s.
+    pub velocities: &'a [[f64; D]],
+    /// Step count n (time is n dt).
+    pub step: u64,
+}
+
+/// A binary granular mixture on the oscillating tray, in `D` = 1 or 2 dimensions, holding
+/// up to `N` particles and a cell grid of up to `G` cells.
+///
+/// # Memory
+/// `size_of::<System<D, N, G, P>>()` is `(32 D + 9) N + 4 G + 4 P` bytes plus about 400
+/// bytes of parameters and counters (checked by a unit test). Per particle of capacity:
+/// coordinates, velocity, carried force and neighbour reference (8 D B each), species
+/// (1 B), cell link and row end (4 B each); per cell 4 B; per listed pair 4 B. In 2D with
+/// `G = N` and `P = 8 N` (the paper's densest grid point lists about 3 pairs per
+/// particle) that is 109 B per particle.
+///
+/// # Validity when zeroed
+/// All fields are integers, floats and bools, and an all-zero `System` is a valid empty,
+/// uninitialised system (it answers [`Error::NotReady`] to stepping). Large systems can
+/// therefore be created directly in zeroed heap or caller memory without passing through
+/// the stack.
+///
+/// # Determinism
+/// The force on particle i is the sum, in ascending order of partner index, of the contact
+/// forces of its touching partners, then the tray friction. That order does not depend on
+/// the cell grid, the neighbour skin or the rebuild schedule, so neither do the results.
+/// Pair displacements are exact wrapping differences of fixed-point coordinates, so
+/// translating every particle by the same fixed-point vector, or mirroring y -> -y, gives
+/// bit-identical (translated or mirrored) trajectories.
+pub struct System<const D: usize, const N: usize, const G: usize, const P: usize> {
+    pub(crate) params: Params,
+    pub(crate) torus: Torus,
+    pub(crate) laws: [[PairLaw; 2]; 2],
+    pub(crate) max_reach: f64,
+    pub(crate) half_dt_over_mass: [f64; 2],
+    pub(crate) skin: f64,
+    pub(crate) overlap_limit: f64,
+    /// Largest fixed-point move per step and axis (see [`MAX_MOVE`]).
+    pub(crate) max_move: i64,
+    pub(crate) len: usize,
+    pub(crate) step: u64,
+    pub(crate) ready: bool,
+    pub(crate) species: [u8; N],
+    pub(crate) pos: [[u64; D]; N],
+    pub(crate) vel: [[f64; D]; N],
+    pub(crate) force: [[f64; D]; N],
+    pub(crate) nbr: Neighbours<D, N, G, P>,
+    pub(crate) counters: Counters,
+}
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
+    const DIMENSION_OK: () = assert!(D == 1 || D == 2, "shaketray supports 1D and 2D systems");
+
+    /// The particle capacity `N`.
+    pub const CAPACITY: usize = N;
+    /// The cell-grid capacity `G`.
+    pub const GRID_CAPACITY: usize = G;
+    /// The neighbour-pair capacity `P`.
+    pub const PAIR_CAPACITY: usize = P;
+
+    /// An empty, uninitialised system (all zero).
+    pub const fn new() -> Self {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::DIMENSION_OK;
+        System {
+            params: Params {
+                box_size: 0.0,
+                dt: 0.0,
+                stiffness: 0.0,
+                amplitude: 0.0,
+                frequency: 0.0,
+                species: [crate::params::SpeciesParams {
+                    mass: 0.0,
+                    diameter: 0.0,
+                    tray_friction: 0.0,
+                }; 2],
+                restitution: [[0.0; 2]; 2],
+            },
+            torus: Torus {
+                side: 0.0,
+                unit: 0.0,
+                per_cm: 0.0,
+            },
+            laws: [[PairLaw {
+                reach: 0.0,
+                reach_sq: 0.0,
+                damping: 0.0,
+                max_overlap: 0.0,
+            }; 2]; 2],
+            max_reach: 0.0,
+            half_dt_over_mass: [0.0; 2],
+            skin: 0.0,
+            overlap_limit: 0.0,
+            max_move: 0,
+            len: 0,
+            step: 0,
+            ready: false,
+            species: [0; N],
+            pos: [[0; D]; N],
+            vel: [[0.0; D]; N],
+            force: [[0.0; D]; N],
+            nbr: Neighbours::new(),
+            counters: Counters {
+                contacts: 0,
+                listed_pairs: 0,
+                neighbour_builds: 0,
+                neighbour_fallbacks: 0,
+                deepest_overlap: 0.0,
+                deepest_overlap_seen: 0.0,
+            },
+        }
+    }
+
+    /// Validate `params` and set up everything derived from them (Eq. 1's gamma_ij once).
+    /// Leaves the system empty and not ready.
+    pub(crate) fn configure(&mut self, params: &Params, len: usize) -> Result<(), Error> {
+        self.ready = false;
+        self.len = 0;
+        params.validate()?;
+        if len > N {
+            return Err(Error::CapacityExceeded {
+                requested: len,
+                capacity: N,
+            });
+        }
+        self.params = *params;
+        self.torus = Torus::new(params.box_size);
+        let gamma = params.damping_matrix();
+        for a in 0..2 {
+            for b in 0..2 {
+                let (da, db) = (params.species[a].diameter, params.species[b].diameter);
+                let reach = 0.5 * (da + db);
+                self.laws[a][b] = PairLaw {
+                    reach,
+                    reach_sq: reach * reach,
+                    damping: gamma[a][b],
+                    max_overlap: 0.0,
+                };
+            }
+        }
+        if !(self.overlap_limit > 0.0) {
+            self.overlap_limit = DEFAULT_OVERLAP_LIMIT;
+        }
+        self.apply_overlap_limit();
+        self.max_reach = params.max_diameter();
+        // MAX_MOVE of the shortest contact distance (< W/4, so it fits in an i64).
+        let shortest_reach = libm::fmin(params.species[0].diameter, params.species[1].diameter);
+        self.max_move = libm::floor(MAX_MOVE * shortest_reach * self.torus.per_cm) as i64;
+        for s in [LARGE, SMALL] {
+            self.half_dt_over_mass[s] = 0.5 * params.dt / params.species[s].mass;
+        }
+        if !(self.skin > 0.0) {
+            self.skin = DEFAULT_SKIN_FRACTION * self.max_reach;
+        }
+        self.clamp_skin();
+        self.step = 0;
+        self.counters = Counters::default();
+        self.nbr.builds = 0;
+        self.nbr.fallbacks = 0;
+        self.nbr.invalidate();
+        self.len = len;
+        Ok(())
+    }
+
+    /// Set each pair's deepest allowed overlap: `overlap_limit` times its contact distance.
+    pub(crate) fn apply_overlap_limit(&mut self) {
+        for row in self.laws.iter_mut() {
+            for law in row.iter_mut() {
+                law.max_overlap = self.overlap_limit * law.reach;
+            }
+        }
+    }
+
+    pub(crate) fn clamp_skin(&mut self) {
+        // Keep every cutoff below W/2, where the minimum image is unique.
+        let room = 0.5 * self.params.box_size - self.max_reach;
+        if self.skin > 0.5 * room {
+            self.skin = 0.5 * room;
+        }
+    }
+
+    /// Load an explicit state. The system is left not ready if anything is refused.
+    pub fn init_explicit(
+        &mut self,
+        params: &Params,
+        state: &ExplicitState<'_, D>,
+    ) -> Result<(), Error> {
+        let n = state.species.len();
+        if state.positions.len() != n || state.velocities.len() != n {
+            self.ready = false;
+            return Err(Error::LengthMismatch {
+                species: n,
+                positions: state.positions.len(),
+                velocities: state.velocities.len(),
+            });
+        }
+        self.configure(params, n)?;
+        for i in 0..n {
+            for a in 0..D {
+                if !state.positions[i][a].is_finite() {
+                    self.len = 0;
+                    return Err(Error::StateNotFinite {
+                        field: Field::Position,
+                        index: i,
+                    });
+                }
+                if !state.velocities[i][a].is_finite() {
+                    self.len = 0;
+                    return Err(Error::StateNotFinite {
+                        field: Field::Velocity,
+                        index: i,
+                    });
+                }
+                self.pos[i][a] = self.torus.coordinate(state.positions[i][a]);
+                self.vel[i][a] = state.velocities[i][a];
+            }
+            self.species[i] = state.species[i] as u8;
+        }
+        self.step = state.step;
+        self.start()
+    }
+
+    /// The 1D unmixed block state (MODEL.md section 4): L centres one D_L apart from x = 0,
+    /// S particles spread evenly over the rest of the line, all at rest. L particles are
+    /// numbered 0..N_L along the block, S particles after them.
+    pub fn init_block(&mut self, params: &Params, counts: Counts) -> Result<(), Error> {
+        if D != 1 {
+            return Err(Error::WrongDimension { needs: 1, have: D });
+        }
+        self.configure(params, counts.total())?;
+        let d_l = params.species[LARGE].diameter;
+        let d_s = params.species[SMALL].diameter;
+        let w = params.box_size;
+        let (first_free, free) = if counts.large == 0 {
+            (0.0, w)
+        } else {
+            let block = (counts.large - 1) as f64 * d_l + d_l;
+            (block - 0.5 * d_l, w - block)
+        };
+        let spacing = if counts.small == 0 {
+            d_s
+        } else {
+            free / counts.small as f64
+        };
+        // S-S spacing must be at least D_S and each S must clear the L block's ends by
+        // (D_L + D_S)/2, i.e. spacing/2 >= D_S/2 at either end.
+        if spacing < d_s || free < 0.0 {
+            self.len = 0;
+            let needed = counts.large as f64 * d_l + counts.small as f64 * d_s;
+            return Err(Error::BlockDoesNotFit {
+                needed,
+                box_size: w,
+            });
+        }
+        for i in 0..counts.large {
+            self.species[i] = Species::Large as u8;
+            self.pos[i][0] = self.torus.coordinate(i as f64 * d_l);
+            self.vel[i][0] = 0.0;
+        }
+        for k in 0..counts.small {
+            let i = counts.large + k;
+            self.species[i] = Species::Small as u8;
+            self.pos[i][0] = self
+                .torus
+                .coordinate(first_free + (k as f64 + 0.5) * spacing);
+            self.vel[i][0] = 0.0;
+        }
+        self.start()
+    }
+
+    /// Build the neighbour list and the carried force F(r_n, v_n, t_n); become ready.
+    pub(crate) fn start(&mut self) -> Result<(), Error> {
+        self.rebuild()?;
+        match self.compute_forces() {
+            Ok(()) => {
+                self.ready = true;
+                Ok(())
+            }
+            Err(e) => {
+                self.len = 0;
+                Err(e)
+            }
+        }
+    }
+
+    pub(crate) fn rebuild(&mut self) -> Result<(), Error> {
+        let n = self.len;
+        match self.nbr.build(
+            &self.pos[..n],
+            &self.species[..n],
+            &self.torus,
+            &self.laws,
+            self.max_reach,
+            self.skin,
+        ) {
+            Ok(pairs) => {
+                self.counters.listed_pairs = pairs as u64;
+                self.counters.neighbour_builds = self.nbr.builds;
+                self.counters.neighbour_fallbacks = self.nbr.fallbacks;
+                Ok(())
+            }
+            Err(particle) => Err(Error::Crowded {
+                step: self.step,
+                particle,
+            }),
+        }
+    }
+
+    /// Advance `steps` steps. On an error the system stops (later calls answer
+    /// [`Error::NotReady`]) and the state is that of the failing step, for inspection.
+    pub fn step(&mut self, steps: u64) -> Result<(), Error> {
+        if !self.ready {
+            return Err(Error::NotReady);
+        }
+        for _ in 0..steps {
+            if let Err(e) = self.advance() {
+                self.ready = false;
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    /// One velocity-Verlet step: half kick, drift, forces at (r_{n+1}, v_{n+1/2}, t_{n+1}),
+    /// half kick.
+    fn advance(&mut self) -> Result<(), Error> {
+        let n = self.len;
+        let dt = self.params.dt;
+        let mut lo = [i64::MAX; D];
+        let mut hi = [i64::MIN; D];
+        for i in 0..n {
+            let h = self.half_dt_over_mass[self.species[i] as usize];
+            for a in 0..D {
+                let v = self.vel[i][a] + h * self.force[i][a];
+                self.vel[i][a] = v;
+                // A longer move could carry a pair through each other between two steps.
+                let q = match self.torus.units(dt * v) {
+                    Some(q) if q.unsigned_abs() <= self.max_move as u64 => q,
+                    _ => {
+                        return Err(Error::RunawayStep {
+                            step: self.step + 1,
+                            particle: i,
+                        })
+                    }
+                };
+                self.pos[i][a] = Torus::shift(self.pos[i][a], q);
+            }
+            let off = self.nbr.moved(i, &self.pos[i]);
+            for a in 0..D {
+                lo[a] = lo[a].min(off[a]);
+                hi[a] = hi[a].max(off[a]);
+            }
+        }
+        self.step += 1;
+        if n > 0 && !self.nbr.covers(lo, hi, self.torus.unit) {
+            self.rebuild()?;
+        }
+        self.compute_forces()?;
+        for i in 0..n {
+            let h = self.half_dt_over_mass[self.species[i] as usize];
+            for a in 0..D {
+                let v = self.vel[i][a] + h * self.force[i][a];
+                if !v.is_finite() {
+                    return Err(Error::NonFinite {
+                        step: self.step,
+                        particle: i,
+                    });
+                }
+                self.vel[i][a] = v;
+            }
+        }
+        Ok(())
+    }
+
+    /// Forces of Eq. 2 at the current coordinates, velocities and step count.
+    fn compute_forces(&mut self) -> Result<(), Error> {
+        let n = self.len;
+        let p = &self.params;
+        let stiffness = p.stiffness;
+        let mut tray = [0.0; D];
+        tray[0] = tray_velocity(p.amplitude, p.frequency, p.dt, self.step);
+        for f in self.force[..n].iter_mut() {
+            *f = [0.0; D];
+        }
+        let mut contacts = 0u64;
+        let mut deepest = 0.0f64;
+        for i in 0..n {
+            let si = self.species[i] as usize;
+            let qi = self.pos[i];
+            let vi = self.vel[i];
+            // Holds the contributions of partners k < i already (ascending k).
+            let mut fi = self.force[i];
+            for &j in self.nbr.row(i) {
+                let j = j as usize;
+                let sj = self.species[j] as usize;
+                let mut dr = [0.0; D];
+                let mut dv = [0.0; D];
+                for a in 0..D {
+                    dr[a] = self.torus.displacement(qi[a], self.pos[j][a]);
+                    dv[a] = vi[a] - self.vel[j][a];
+                }
+                match contact_force(dr, dv, &self.laws[si][sj], stiffness) {
+                    Contact::Apart => {}
+                    Contact::Force(f, overlap) => {
+                        contacts += 1;
+                        if overlap > deepest {
+                            deepest = overlap;
+                        }
+                        for a in 0..D {
+                            fi[a] += f[a];
+                            self.force[j][a] -= f[a];
+                        }
+                    }
+                    Contact::TooDeep(overlap) => {
+                        return Err(Error::DeepOverlap {
+                            step: self.step,
+                            i,
+                            j,
+                            overlap,
+                            limit: self.laws[si][sj].max_overlap,
+                        })
+                    }
+                }
+            }
+            // Tray friction, Eq. 2: -mu_i (v_i - v_tray).
+            let mu = p.species[si].tray_friction;
+            for a in 0..D {
+                fi[a] -= mu * (vi[a] - tray[a]);
+            }
+            self.force[i] = fi;
+        }
+        self.counters.contacts = contacts;
+        self.counters.deepest_overlap = deepest;
+        if deepest > self.counters.deepest_overlap_seen {
+            self.counters.deepest_overlap_seen = deepest;
+        }
+        Ok(())
+    }
+
+    /// Set the neighbour-list skin, cm (default 0.25 D_max). Results do not depend on it;
+    /// only speed does. Non-positive or non-finite values are refused.
+    pub fn set_neighbour_skin(&mut self, skin: f64) -> Result<(), Error> {
+        if !skin.is_finite() {
+            return Err(Error::NotFinite {
+                field: Field::Skin,
+                value: skin,
+            });
+        }
+        if !(skin > 0.0) {
+            return Err(Error::NotPositive {
+                field: Field::Skin,
+                value: skin,
+            });
+        }
+        self.skin = skin;
+        if self.params.box_size > 0.0 {
+            self.clamp_skin();
+        }
+        self.nbr.invalidate();
+        Ok(())
+    }
+
+    /// Set the deepest pair overlap a step accepts, as a fraction of the pair's contact
+    /// distance (D_i + D_j)/2 (default [`DEFAULT_OVERLAP_LIMIT`]; the smaller radius is 0.5
+    /// for equal sizes, 1/3 for L-S). A deeper overlap stops the run with
+    /// [`Error::DeepOverlap`]. Results do not depend on it unless it triggers. Values
+    /// outside (0, 1) are refused.
+    pub fn set_overlap_limit(&mut self, fraction_of_contact: f64) -> Result<(), Error> {
+        let f = fraction_of_contact;
+        if !f.is_finite() {
+            return Err(Error::NotFinite {
+                field: Field::OverlapLimit,
+                value: f,
+            });
+        }
+        if !(f > 0.0 && f < 1.0) {
+            return Err(Error::NotPositive {
+                field: Field::OverlapLimit,
+                value: f,
+            });
+        }
+        self.overlap_limit = f;
+        self.apply_overlap_limit();
+        Ok(())
+    }
+
+    /// The overlap limit in use, as a fraction of the contact distance.
+    pub fn overlap_limit(&self) -> f64 {
+        self.overlap_limit
+    }
+
+    /// The neighbour skin in use, cm.
+    pub fn neighbour_skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// Whether the system holds a state it can step.
+    pub fn is_ready(&self) -> bool {
+        self.ready
+    }
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Step count n.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// Simulated time t = n dt, s.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.params.dt
+    }
+    /// The validated parameters in use.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    /// The periodic box.
+    pub fn torus(&self) -> &Torus {
+        &self.torus
+    }
+    /// Work counters.
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+    /// Species of particle i. Panics if `i >= len()`, like slice indexing.
+    pub fn species(&self, i: usize) -> Species {
+        if self.species[..self.len][i] == Species::Large as u8 {
+            Species::Large
+        } else {
+            Species::Small
+        }
+    }
+    /// Species codes (0 = L, 1 = S) of all particles.
+    pub fn species_codes(&self) -> &[u8] {
+        &self.species[..self.len]
+    }
+    /// Fixed-point coordinates of all particles.
+    pub fn coordinates(&self) -> &[[u64; D]] {
+        &self.pos[..self.len]
+    }
+    /// Position of particle i in [0, W)^D, cm.
+    pub fn position(&self, i: usize) -> [f64; D] {
+        let q = self.pos[..self.len][i];
+        let mut x = [0.0; D];
+        for a in 0..D {
+            x[a] = self.torus.position(q[a]);
+        }
+        x
+    }
+    /// Velocities of all particles, cm/s.
+    pub fn velocities(&self) -> &[[f64; D]] {
+        &self.vel[..self.len]
+    }
+    /// Velocity of particle i, cm/s.
+    pub fn velocity(&self, i: usize) -> [f64; D] {
+        self.vel[..self.len][i]
+    }
+    /// Force carried into the next step (computed from the half-step velocity), dyn.
+    pub fn forces(&self) -> &[[f64; D]] {
+        &self.force[..self.len]
+    }
+    /// Number of particles of each species.
+    pub fn counts(&self) -> Counts {
+        let large = self.species[..self.len]
+            .iter()
+            .filter(|&&s| s == Species::Large as u8)
+            .count();
+        Counts {
+            large,
+            small: self.len - large,
+        }
+    }
+    /// Total kinetic energy, erg.
+    pub fn kinetic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for i in 0..self.len {
+            let m = self.params.species[self.species[i] as usize].mass;
+            for a in 0..D {
+                e += 0.5 * m * self.vel[i][a] * self.vel[i][a];
+            }
+        }
+        e
+    }
+    /// Total elastic energy of the contacts, erg: sum over touching pairs of k overlap^2 / 2.
+    pub fn elastic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for i in 0..self.len {
+            let si = self.species[i] as usize;
+            for &j in self.nbr.row(i) {
+                let j = j as usize;
+                let law = &self.laws[si][self.species[j] as usize];
+                let mut d_sq = 0.0;
+                for a in 0..D {
+                    let d = self.torus.displacement(self.pos[i][a], self.pos[j][a]);
+                    d_sq += d * d;
+                }
+                if d_sq <= law.reach_sq {
+                    let overlap = law.reach - libm::sqrt(d_sq);
+                    e += 0.5 * self.params.stiffness * overlap * overlap;
+                }
+            }
+        }
+        e
+    }
+    /// Total momentum, g cm/s.
+    pub fn momentum(&self) -> [f64; D] {
+        let mut p = [0.0; D];
+        for i in 0..self.len {
+            let m = self.params.species[self.species[i] as usize].mass;
+            for a in 0..D {
+                p[a] += m * self.vel[i][a];
+            }
+        }
+        p
+    }
+
+    /// 64-bit FNV-1a hash of the canonical state. The byte stream, all integers and f64
+    /// bit patterns little-endian:
+    /// 1. the ASCII tag `shaketray/state/v1`;
+    /// 2. D, the particle count and the step count n, as u64;
+    /// 3. W, dt, k, A, nu; m, D, mu of L then of S; e_LL, e_LS, e_SS (f64);
+    /// 4. for each particle in index order: its species code (one byte), its fixed-point
+    ///    coordinates (u64 per axis), its velocity and its carried force (f64 per axis).
+    ///
+    /// The carried force is part of the integrator's state (it was computed from the
+    /// half-step velocity), so two states that agree in it continue identically.
+    /// Capacity, skin, cell grid and counters do not enter.
+    pub fn state_hash(&self) -> u64 {
+        let mut h = Fnv1a::new();
+        h.bytes(b"shaketray/state/v1");
+        h.u64(D as u64);
+        h.u64(self.len as u64);
+        h.u64(self.step);
+        for v in params_words(&self.params) {
+            h.f64(v);
+        }
+        for i in 0..self.len {
+            h.bytes(&[self.species[i]]);
+            for a in 0..D {
+                h.u64(self.pos[i][a]);
+            }
+            for a in 0..D {
+                h.f64(self.vel[i][a]);
+            }
+            for a in 0..D {
+                h.f64(self.force[i][a]);
+            }
+        }
+        h.finish()
+    }
+}
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::Debug
+    for System<D, N, G, P>
+{
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("System")
+            .field("dimension", &D)
+            .field("capacity", &N)
+            .field("len", &self.len)
+            .field("step", &self.step)
+            .field("ready", &self.ready)
+            .field("params", &self.params)
+            .field("skin", &self.skin)
+            .field("counters", &self.counters)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The parameters as the canonical sequence of 14 numbers used by the hash and snapshots.
+pub(crate) fn params_words(p: &Params) -> [f64; 14] {
+    let [l, s] = p.species;
+    [
+        p.box_size,
+        p.dt,
+        p.stiffness,
+        p.amplitude,
+        p.frequency,
+        l.mass,
+        l.diameter,
+        l.tray_friction,
+        s.mass,
+        s.diameter,
+        s.tray_friction,
+        p.restitution[0][0],
+        p.restitution[0][1],
+        p.restitution[1][1],
+    ]
+}
+
+/// Default overlap limit, as a fraction of the pair's contact distance. The paper's soft
+/// contacts (k = 1e4) overlap deeply: measured maxima over the first 20-30 s, as fractions
+/// of the contact distance, are L-L 0.39-0.55, L-S 0.39-0.45, S-S 0.50-0.55 in 2D at
+/// (0.30, 0.25), (0.30, 0.55), (0.05, 0.80) and (0.60, 0.25), and up to 0.54 in 1D — past
+/// the smaller radius (0.5 for equal sizes). So the check only catches what the model
+/// cannot mean: centres closer than a tenth of their contact distance.
+pub const DEFAULT_OVERLAP_LIMIT: f64 = 0.9;
+
+/// Largest move of a particle in one step, as a fraction of the shortest contact
+/// distance (0.05 cm at the paper's sizes: 500 cm/s at dt = 1e-4, four times the tray's
+/// peak speed). With the overlap limit above, no pair can jump through each other
+/// between two steps unseen.
+pub const MAX_MOVE: f64 = 0.1;
+
+/// Default neighbour skin as a fraction of the largest diameter.
+pub const DEFAULT_SKIN_FRACTION: f64 = 0.25;
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize> Default
+    for System<D, N, G, P>
+{
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::System;
+
+    #[test]
+    fn memory_per_particle_is_as_documented() {
+        fn check<const D: usize, const N: usize, const G: usize, const P: usize>() {
+            let size = core::mem::size_of::<System<D, N, G, P>>();
+            let arrays = (32 * D + 9) * N + 4 * G + 4 * P;
+            assert!(
+                size >= arrays && size <= arrays + 512,
+                "D = {D}: {size} vs {arrays}"
+            );
+        }
+        check::<2, 1024, 1024, 8192>();
+        check::<2, 4096, 2048, 32768>();
+        check::<1, 256, 256, 2048>();
+    }
+}
