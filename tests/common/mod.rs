@@ -1,0 +1,45 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use shaketray_kernel::{Params, PlacementOptions, System};
+
+/// Capacity for the paper's whole grid (up to ~6,600 particles at W = 40).
+pub type Paper2D = System<2, 8192, 8192, 65536>;
+/// A small 2D system for property tests.
+pub type Small2D = System<2, 512, 1024, 4096>;
+/// The 1D line.
+pub type Line = System<1, 256, 256, 2048>;
+
+/// A zeroed system on the heap, without building it on the stack first.
+pub fn boxed<T>() -> Box<T> {
+    // SAFETY: every shaketray `System` is valid when all its bytes are zero (documented on
+    // `System`: integers, floats and bools only), and `T` is only ever a `System` here.
+    unsafe { Box::<T>::new_zeroed().assume_init() }
+}
+
+/// The paper's default case (rho_L, rho_S) = (0.30, 0.25), W = 40, from `seed`.
+pub fn paper_default(seed: u64) -> Box<Paper2D> {
+    let params = Params::paper_2d();
+    let counts = params.counts_for_area_fractions(0.30, 0.25).unwrap();
+    let mut sys = boxed::<Paper2D>();
+    sys.init_random(&params, counts, seed, &PlacementOptions::default())
+        .unwrap();
+    sys
+}
+
+/// The one golden file, parsed: `key = value` lines, `#` comments.
+pub fn golden(key: &str) -> String {
+    let text = include_str!("../golden/values.txt");
+    for line in text.lines() {
+        let line = line.trim();
+        if line.starts_with('#') || line.is_empty() {
+            continue;
+        }
+        if let Some((k, v)) = line.split_once('=') {
+            if k.trim() == key {
+                return v.trim().to_string();
+            }
+        }
+    }
+    panic!("golden value {key} missing from tests/golden/values.txt");
+}

@@ -1,0 +1,256 @@
+//! Typed errors with readable messages, and no silent carrying on.
+
+mod common;
+use common::{boxed, Line, Small2D};
+use shaketray_kernel::{Counts, Error, ExplicitState, Params, PlacementOptions, Species};
+
+#[test]
+fn coarse_time_step_is_refused_with_the_contact_time() {
+    let mut p = Params::paper_2d();
+    p.dt = 1e-3; // 3.5 steps per S-S contact
+    let err = p.validate().unwrap_err();
+    assert!(matches!(err, Error::TimeStepTooCoarse { .. }));
+    let msg = err.to_string();
+    assert!(
+        msg.contains("dt = 0.001") && msg.contains("at least 10"),
+        "{msg}"
+    );
+    p.dt = 3.0e-4; // 11.7 steps: accepted
+    assert!(p.validate().is_ok());
+}
+
+#[test]
+fn capacity_is_an_error_not_a_panic() {
+    let mut sys = boxed::<Small2D>();
+    let err = sys.init_random(
+        &Params::paper_2d(),
+        Counts {
+            large: 400,
+            small: 200,
+        },
+        1,
+        &PlacementOptions::default(),
+    );
+    assert_eq!(
+        err.unwrap_err(),
+        Error::CapacityExceeded {
+            requested: 600,
+            capacity: 512
+        }
+    );
+    assert!(sys.step(1).is_err(), "a refused system must not step");
+}
+
+#[test]
+fn unreachable_density_is_a_clear_error() {
+    let p = Params::paper_2d();
+    assert!(matches!(
+        p.counts_for_area_fractions(0.5, 0.45),
+        Err(Error::AreaFraction { .. })
+    ));
+    assert!(matches!(
+        p.counts_for_area_fractions(f64::NAN, 0.1),
+        Err(Error::NotFinite { .. })
+    ));
+    // 0.89 is below the hexagonal limit but past what relaxation reaches in a small box.
+    let mut small = Params::paper_2d();
+    small.box_size = 6.0;
+    let counts = small.counts_for_area_fractions(0.44, 0.45).unwrap();
+    let mut sys = boxed::<Small2D>();
+    let options = PlacementOptions {
+        max_iterations: 3000,
+        ..PlacementOptions::default()
+    };
+    let err = sys.init_random(&small, counts, 1, &options).unwrap_err();
+    assert!(matches!(err, Error::PlacementFailed { .. }), "{err:?}");
+    assert!(err.to_string().contains("largest overlap"), "{err}");
+    assert!(
+        !sys.is_ready() && sys.is_empty(),
+        "nothing overlapping is left behind"
+    );
+}
+
+#[test]
+fn placement_meets_the_tolerance_at_the_densest_grid_points() {
+    // rho_L + rho_S = 0.85 at both ends of the grid's diagonal, at W = 20 (a quarter of
+    // the paper's box, same density) to keep the debug test short.
+    let mut p = Params::paper_2d();
+    p.box_size = 20.0;
+    for (rl, rs) in [(0.05, 0.80), (0.30, 0.55), (0.80, 0.05)] {
+        let counts = p.counts_for_area_fractions(rl, rs).unwrap();
+        let mut sys = boxed::<common::Paper2D>();
+        let report = sys
+            .init_random(&p, counts, 1, &PlacementOptions::default())
+            .unwrap();
+        assert!(
+            report.max_overlap_fraction <= 0.01,
+            "({rl}, {rs}): {report:?}"
+        );
+        // Check every pair directly, not through the kernel's own neighbour list.
+        let n = sys.len();
+        let mut worst: f64 = 0.0;
+        for i in 0..n {
+            for j in i + 1..n {
+                let (a, b) = (sys.position(i), sys.position(j));
+                let mut d2 = 0.0;
+                for k in 0..2 {
+                    let mut d = (a[k] - b[k]).abs();
+                    d = d.min(20.0 - d);
+                    d2 += d * d;
+                }
+                let (di, dj) = (
+                    p.species[sys.species(i).index()].diameter,
+                    p.species[sys.species(j).index()].diameter,
+                );
+                let reach = 0.5 * (di + dj);
+                // Overlap relative to the pair's smaller diameter.
+                worst = worst.max((reach - d2.sqrt()) / di.min(dj));
+            }
+        }
+        assert!(
+            worst <= 0.01 + 1e-12,
+            "({rl}, {rs}): worst relative overlap {worst}"
+        );
+
+        assert!(sys.velocities().iter().all(|v| *v == [0.0, 0.0]));
+    }
+}
+
+#[test]
+fn explicit_state_is_checked() {
+    let p = Params::paper_2d();
+    let mut sys = boxed::<Small2D>();
+    let mismatch = ExplicitState {
+        species: &[Species::Large],
+        positions: &[],
+        velocities: &[],
+        step: 0,
+    };
+    assert!(matches!(
+        sys.init_explicit(&p, &mismatch),
+        Err(Error::LengthMismatch { .. })
+    ));
+    let nan = ExplicitState {
+        species: &[Species::Large],
+        positions: &[[f64::NAN, 0.0]],
+        velocities: &[[0.0; 2]],
+        step: 0,
+    };
+    assert!(matches!(
+        sys.init_explicit(&p, &nan),
+        Err(Error::StateNotFinite { index: 0, .. })
+    ));
+    // Two L particles 0.05 cm apart overlap by 0.95 of their contact distance, past the
+    // default limit of 0.9.
+    let deep = ExplicitState {
+        species: &[Species::Large, Species::Large],
+        positions: &[[1.0, 1.0], [1.05, 1.0]],
+        velocities: &[[0.0; 2]; 2],
+        step: 0,
+    };
+    let err = sys.init_explicit(&p, &deep).unwrap_err();
+    assert!(
+        matches!(err, Error::DeepOverlap { i: 0, j: 1, .. }),
+        "{err:?}"
+    );
+    assert!(!sys.is_ready());
+    // 0.4 cm apart (overlap 0.6) passes the default but not a limit of the smaller radius.
+    let closer = ExplicitState {
+        positions: &[[1.0, 1.0], [1.4, 1.0]],
+        ..deep
+    };
+    sys.init_explicit(&p, &closer).unwrap();
+    sys.set_overlap_limit(0.5).unwrap();
+    assert!(matches!(
+        sys.init_explicit(&p, &closer),
+        Err(Error::DeepOverlap { .. })
+    ));
+    assert!(sys.set_overlap_limit(1.0).is_err() && sys.set_overlap_limit(f64::NAN).is_err());
+    sys.set_overlap_limit(shaketray_kernel::system::DEFAULT_OVERLAP_LIMIT)
+        .unwrap();
+    // Positions outside the box are wrapped, not refused.
+    let outside = ExplicitState {
+        species: &[Species::Small],
+        positions: &[[-1.0, 81.0]],
+        velocities: &[[0.0; 2]],
+        step: 7,
+    };
+    sys.init_explicit(&p, &outside).unwrap();
+    let x = sys.position(0);
+    assert!(
+        (x[0] - 39.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12,
+        "{x:?}"
+    );
+    assert_eq!(sys.step_count(), 7);
+    assert!((sys.time() - 7e-4).abs() < 1e-18);
+}
+
+#[test]
+fn a_blow_up_is_reported_and_the_system_stops() {
+    // Two S particles flying at each other at 4.5 m/s each (0.045 cm a step, inside the
+    // move limit): the spring cannot stop them before they overlap past the limit.
+    let p = Params::paper_2d();
+    let mut sys = boxed::<Small2D>();
+    let pair = ExplicitState {
+        species: &[Species::Small, Species::Small],
+        positions: &[[5.0, 5.0], [6.0, 5.0]],
+        velocities: &[[450.0, 0.0], [-450.0, 0.0]],
+        step: 0,
+    };
+    sys.init_explicit(&p, &pair).unwrap();
+    let err = sys.step(100).unwrap_err();
+    assert!(
+        matches!(err, Error::DeepOverlap { i: 0, j: 1, .. }),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("overlap"), "{err}");
+    assert_eq!(
+        sys.step(1),
+        Err(Error::NotReady),
+        "no carrying on after a failure"
+    );
+    // Far faster they would tunnel through each other in one step: refused as a move
+    // past a tenth of the contact distance.
+    let mut line = boxed::<Line>();
+    let p = Params::paper_1d();
+    let fast = ExplicitState {
+        species: &[Species::Small, Species::Small],
+        positions: &[[5.0], [6.0]],
+        velocities: &[[2e4], [-2e4]],
+        step: 0,
+    };
+    line.init_explicit(&p, &fast).unwrap();
+    assert!(matches!(
+        line.step(1),
+        Err(Error::RunawayStep {
+            step: 1,
+            particle: 0
+        })
+    ));
+}
+
+#[test]
+fn messages_name_the_field_and_value() {
+    let mut p = Params::paper_2d();
+    p.species[1].mass = -2.0;
+    assert_eq!(
+        p.validate().unwrap_err().to_string(),
+        "mass m_S = -2 must be positive"
+    );
+    let mut p = Params::paper_2d();
+    p.restitution[0][1] = 0.4;
+    assert!(p
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("not symmetric"));
+    let mut p = Params::paper_2d();
+    p.box_size = 1.5;
+    assert!(p.validate().unwrap_err().to_string().contains("too small"));
+    let mut p = Params::paper_2d();
+    p.species[0].tray_friction = f64::NAN;
+    assert_eq!(
+        p.validate().unwrap_err().to_string(),
+        "tray friction mu_L = NaN is not finite"
+    );
+}

@@ -1,0 +1,143 @@
+//! Phi (Eq. 7) against a plain evaluation of the triple sum, and its limits.
+
+mod common;
+use common::{boxed, Paper2D};
+use shaketray_kernel::{order_parameter_of_field, rng::SplitMix64, ExplicitState, Params, Species};
+
+/// Eq. 7 written out as the paper prints it: sums over j, k, i with periodic indices.
+fn phi_triple_sum(sigma: &[f64], m: usize) -> f64 {
+    let s = |i: usize, j: usize| sigma[(i % m) + m * (j % m)];
+    let m2 = (m * m) as f64;
+    let mut first = 0.0;
+    for j in 0..m {
+        let norm: f64 = (0..m).map(|i| s(i, j) * s(i, j)).sum();
+        if norm == 0.0 {
+            continue;
+        }
+        for k in 0..m {
+            let corr: f64 = (0..m).map(|i| s(i, j) * s(i + k, j)).sum();
+            first += corr / (m2 * norm);
+        }
+    }
+    let mut second = 0.0;
+    for i in 0..m {
+        let norm: f64 = (0..m).map(|j| s(i, j) * s(i, j)).sum();
+        if norm == 0.0 {
+            continue;
+        }
+        for k in 0..m {
+            let corr: f64 = (0..m).map(|j| s(i, j) * s(i, j + k)).sum();
+            second += corr / (m2 * norm);
+        }
+    }
+    first - second
+}
+
+fn uniform(rng: &mut SplitMix64) -> f64 {
+    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+#[test]
+fn matches_the_triple_sum_on_random_fields() {
+    let mut rng = SplitMix64::new(7);
+    for &m in &[1usize, 2, 5, 16, 40] {
+        for _ in 0..20 {
+            // Fields like the real ones: sigma = N_L D_L^2 - N_S D_S^2 from small counts,
+            // with some empty cells and rows.
+            let sigma: Vec<f64> = (0..m * m)
+                .map(|_| {
+                    let nl = (rng.next_u64() % 3) as f64;
+                    let ns = (rng.next_u64() % 5) as f64;
+                    if uniform(&mut rng) < 0.2 {
+                        0.0
+                    } else {
+                        nl - 0.25 * ns
+                    }
+                })
+                .collect();
+            let fast = order_parameter_of_field(&sigma, m);
+            let plain = phi_triple_sum(&sigma, m);
+            assert!((fast - plain).abs() < 1e-12, "M = {m}: {fast} vs {plain}");
+            assert!((-1.0..=1.0).contains(&fast));
+        }
+    }
+}
+
+/// A system whose particles fill alternating 1 cm stripes, `along_x` = stripes parallel
+/// to x. An L cell holds one L (sigma = +1), an S cell four S in a 2 x 2 square
+/// (sigma = -4 D_S^2 = -1), so every band across the stripes sums to zero: the ideal case.
+fn striped(along_x: bool) -> f64 {
+    let params = Params::paper_2d();
+    let m = 40;
+    let mut species = Vec::new();
+    let mut positions = Vec::new();
+    for j in 0..m {
+        for i in 0..m {
+            let band = if along_x { j } else { i };
+            let (x, y) = (i as f64, j as f64);
+            if band % 2 == 0 {
+                species.push(Species::Large);
+                positions.push([x + 0.5, y + 0.5]);
+            } else {
+                for (dx, dy) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
+                    species.push(Species::Small);
+                    positions.push([x + dx, y + dy]);
+                }
+            }
+        }
+    }
+    let velocities = vec![[0.0; 2]; positions.len()];
+    let mut sys = boxed::<Paper2D>();
+    sys.init_explicit(
+        &params,
+        &ExplicitState {
+            species: &species,
+            positions: &positions,
+            velocities: &velocities,
+            step: 0,
+        },
+    )
+    .unwrap();
+    sys.order_parameter(m).unwrap()
+}
+
+#[test]
+fn ideal_stripes_give_plus_and_minus_one() {
+    // Equal to +-1 up to the rounding of 80 band terms.
+    assert!((striped(true) - 1.0).abs() < 1e-12, "{}", striped(true));
+    assert!((striped(false) + 1.0).abs() < 1e-12, "{}", striped(false));
+}
+
+#[test]
+fn binned_phi_equals_the_field_phi() {
+    // The system's binning from fixed-point coordinates against binning real positions.
+    let mut sys = common::paper_default(3);
+    let m = 40;
+    let phi = sys.order_parameter(m).unwrap();
+    let mut sigma = vec![0.0; m * m];
+    for i in 0..sys.len() {
+        let [x, y] = sys.position(i);
+        let (ci, cj) = (
+            (x / 40.0 * m as f64) as usize,
+            (y / 40.0 * m as f64) as usize,
+        );
+        sigma[ci.min(m - 1) + m * cj.min(m - 1)] += if sys.species(i) == Species::Large {
+            1.0
+        } else {
+            -0.25
+        };
+    }
+    assert!((phi - phi_triple_sum(&sigma, m)).abs() < 1e-12);
+}
+
+#[test]
+fn grid_capacity_and_dimension_are_checked() {
+    let mut sys = common::paper_default(1);
+    assert!(sys.order_parameter(0).is_err());
+    // 2 M^2 cells must fit in G = 8192: M = 64 fits, M = 65 does not.
+    assert!(sys.order_parameter(64).is_ok());
+    assert!(matches!(
+        sys.order_parameter(65),
+        Err(shaketray_kernel::Error::GridCapacityExceeded { .. })
+    ));
+}

@@ -1,0 +1,243 @@
+//! Property tests: conservation laws, exact symmetries, determinism, validation.
+
+mod common;
+use common::{boxed, Small2D};
+use proptest::prelude::*;
+use shaketray_kernel::hash::Fnv1a;
+use shaketray_kernel::{Counts, ExplicitState, Params, PlacementOptions, Species};
+
+/// A small, dense 2D system in a W = 8 box with random velocities.
+fn small_system(
+    params: &Params,
+    large: usize,
+    small: usize,
+    seed: u64,
+    speed: f64,
+) -> Box<Small2D> {
+    let mut sys = boxed::<Small2D>();
+    sys.init_random(
+        params,
+        Counts { large, small },
+        seed,
+        &PlacementOptions::default(),
+    )
+    .unwrap();
+    let mut rng = shaketray_kernel::rng::SplitMix64::new(seed ^ 0x5eed);
+    let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+    let species: Vec<Species> = (0..sys.len()).map(|i| sys.species(i)).collect();
+    let positions: Vec<[f64; 2]> = (0..sys.len()).map(|i| sys.position(i)).collect();
+    let velocities: Vec<[f64; 2]> = (0..sys.len())
+        .map(|_| [speed * unit(), speed * unit()])
+        .collect();
+    let mut out = boxed::<Small2D>();
+    out.init_explicit(
+        params,
+        &ExplicitState {
+            species: &species,
+            positions: &positions,
+            velocities: &velocities,
+            step: 0,
+        },
+    )
+    .unwrap();
+    out
+}
+
+fn small_box_params() -> Params {
+    let mut p = Params::paper_2d();
+    p.box_size = 8.0;
+    p
+}
+
+/// Rewrite a snapshot's particles with `edit(coordinates, velocity, force)` and re-seal it.
+fn edit_snapshot(
+    buf: &mut [u8],
+    n: usize,
+    mut edit: impl FnMut(&mut [u64; 2], &mut [f64; 2], &mut [f64; 2]),
+) {
+    let base = 168 + n;
+    for i in 0..n {
+        let word = |k: usize| base + 8 * k;
+        let read = |buf: &[u8], at: usize| u64::from_le_bytes(buf[at..at + 8].try_into().unwrap());
+        let mut q = [read(buf, word(2 * i)), read(buf, word(2 * i + 1))];
+        let mut v = [
+            f64::from_bits(read(buf, word(2 * n + 2 * i))),
+            f64::from_bits(read(buf, word(2 * n + 2 * i + 1))),
+        ];
+        let mut f = [
+            f64::from_bits(read(buf, word(4 * n + 2 * i))),
+            f64::from_bits(read(buf, word(4 * n + 2 * i + 1))),
+        ];
+        edit(&mut q, &mut v, &mut f);
+        for (k, bits) in [
+            (2 * i, q[0]),
+            (2 * i + 1, q[1]),
+            (2 * n + 2 * i, v[0].to_bits()),
+            (2 * n + 2 * i + 1, v[1].to_bits()),
+            (4 * n + 2 * i, f[0].to_bits()),
+            (4 * n + 2 * i + 1, f[1].to_bits()),
+        ] {
+            buf[word(k)..word(k) + 8].copy_from_slice(&bits.to_le_bytes());
+        }
+    }
+    let end = buf.len() - 8;
+    let mut h = Fnv1a::new();
+    h.bytes(&buf[..end]);
+    let sum = h.finish().to_le_bytes();
+    buf[end..].copy_from_slice(&sum);
+}
+
+fn snapshot(sys: &Small2D) -> Vec<u8> {
+    let mut buf = vec![0; sys.snapshot_size()];
+    sys.write_snapshot(&mut buf).unwrap();
+    buf
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    #[test]
+    fn momentum_is_conserved_without_tray_friction(seed in any::<u64>(), large in 2usize..20, small in 10usize..120) {
+        let mut p = small_box_params();
+        p.species[0].tray_friction = 0.0;
+        p.species[1].tray_friction = 0.0;
+        let mut sys = small_system(&p, large, small, seed, 20.0);
+        let before = sys.momentum();
+        sys.step(2000).unwrap();
+        let after = sys.momentum();
+        // Total |p| ~ 1 g cm/s; the pair forces cancel exactly in pairs, so only the
+        // rounding of the per-particle sums remains.
+        for a in 0..2 {
+            prop_assert!((after[a] - before[a]).abs() < 1e-11, "axis {}: {} -> {}", a, before[a], after[a]);
+        }
+    }
+
+    #[test]
+    fn energy_drifts_less_than_1e_4_when_elastic(seed in any::<u64>(), large in 2usize..20, small in 10usize..120) {
+        let mut p = small_box_params();
+        p.species[0].tray_friction = 0.0;
+        p.species[1].tray_friction = 0.0;
+        p.restitution = [[1.0; 2]; 2];
+        // Velocity Verlet's energy error scales as dt^2: at the default dt = 1e-4 this
+        // system shows relative errors up to ~2e-4 (seed 681971805344679746, 12 L + 70 S:
+        // -2.03e-4), so the 1e-4 bound is checked at dt = 2.5e-5 (140 steps per S-S contact).
+        p.dt = 2.5e-5;
+        // 5 cm/s keeps the undamped contacts well short of the smaller radius.
+        let mut sys = small_system(&p, large, small, seed, 5.0);
+        let e0 = sys.kinetic_energy() + sys.elastic_energy();
+        sys.step(10_000).unwrap();
+        let e1 = sys.kinetic_energy() + sys.elastic_energy();
+        prop_assert!(((e1 - e0) / e0).abs() < 1e-4, "E {} -> {} ({:e})", e0, e1, (e1 - e0) / e0);
+    }
+
+    #[test]
+    fn translation_is_bit_exact(seed in any::<u64>(), shift in any::<[u64; 2]>(), large in 2usize..20, small in 10usize..120) {
+        let p = small_box_params();
+        let mut a = small_system(&p, large, small, seed, 30.0);
+        let mut buf = snapshot(&a);
+        let n = a.len();
+        edit_snapshot(&mut buf, n, |q, _, _| {
+            q[0] = q[0].wrapping_add(shift[0]);
+            q[1] = q[1].wrapping_add(shift[1]);
+        });
+        let mut b = boxed::<Small2D>();
+        b.restore_snapshot(&buf).unwrap();
+        a.step(1500).unwrap();
+        b.step(1500).unwrap();
+        for i in 0..n {
+            let (qa, qb) = (a.coordinates()[i], b.coordinates()[i]);
+            prop_assert_eq!([qa[0].wrapping_add(shift[0]), qa[1].wrapping_add(shift[1])], qb);
+            prop_assert_eq!(a.velocities()[i].map(f64::to_bits), b.velocities()[i].map(f64::to_bits));
+        }
+    }
+
+    #[test]
+    fn mirroring_y_is_bit_exact(seed in any::<u64>(), large in 2usize..20, small in 10usize..120) {
+        let p = small_box_params();
+        let mut a = small_system(&p, large, small, seed, 30.0);
+        let mut buf = snapshot(&a);
+        let n = a.len();
+        edit_snapshot(&mut buf, n, |q, v, f| {
+            q[1] = q[1].wrapping_neg();
+            v[1] = -v[1];
+            f[1] = -f[1];
+        });
+        let mut b = boxed::<Small2D>();
+        b.restore_snapshot(&buf).unwrap();
+        a.step(1500).unwrap();
+        b.step(1500).unwrap();
+        for i in 0..n {
+            let (qa, qb) = (a.coordinates()[i], b.coordinates()[i]);
+            prop_assert_eq!([qa[0], qa[1].wrapping_neg()], qb);
+            let (va, vb) = (a.velocities()[i], b.velocities()[i]);
+            prop_assert_eq!([va[0].to_bits(), (-va[1]).to_bits()], [vb[0].to_bits(), vb[1].to_bits()]);
+        }
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_hash(seed in any::<u64>(), large in 0usize..30, small in 0usize..150) {
+        let p = small_box_params();
+        let run = |s: u64| {
+            let mut sys = boxed::<Small2D>();
+            sys.init_random(&p, Counts { large, small }, s, &PlacementOptions::default()).unwrap();
+            sys.step(200).unwrap();
+            sys.state_hash()
+        };
+        let h = run(seed);
+        prop_assert_eq!(h, run(seed));
+        if large + small > 1 {
+            prop_assert_ne!(h, run(seed.wrapping_add(1)));
+        }
+    }
+
+    #[test]
+    fn invalid_parameters_are_always_rejected(field in 0usize..14, bad in prop_oneof![
+        Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(-1.0), Just(0.0), -1e6f64..-1e-12
+    ]) {
+        let mut p = Params::paper_2d();
+        // Amplitude, frequency and the frictions may be 0; they are rejected only when
+        // negative or not finite.
+        let zero_ok = matches!(field, 3 | 4 | 7 | 10);
+        if zero_ok && bad == 0.0 {
+            return Ok(());
+        }
+        {
+            let [l, s] = &mut p.species;
+            let slot: &mut f64 = match field {
+                0 => &mut p.box_size,
+                1 => &mut p.dt,
+                2 => &mut p.stiffness,
+                3 => &mut p.amplitude,
+                4 => &mut p.frequency,
+                5 => &mut l.mass,
+                6 => &mut l.diameter,
+                7 => &mut l.tray_friction,
+                8 => &mut s.mass,
+                9 => &mut s.diameter,
+                10 => &mut s.tray_friction,
+                11 => &mut p.restitution[0][0],
+                12 => &mut p.restitution[1][1],
+                _ => &mut p.restitution[0][1],
+            };
+            *slot = bad;
+        }
+        prop_assert!(p.validate().is_err(), "field {} = {} accepted", field, bad);
+        let mut sys = boxed::<Small2D>();
+        let two = Counts { large: 1, small: 1 };
+        let refused = sys.init_random(&p, two, 1, &PlacementOptions::default()).is_err();
+        prop_assert!(refused);
+        prop_assert!(!sys.is_ready());
+    }
+
+    #[test]
+    fn restitution_above_one_is_rejected(e in 1.0f64..10.0, which in 0usize..3) {
+        prop_assume!(e > 1.0);
+        let mut p = Params::paper_2d();
+        match which {
+            0 => p.restitution[0][0] = e,
+            1 => p.restitution[1][1] = e,
+            _ => { p.restitution[0][1] = e; p.restitution[1][0] = e; }
+        }
+        prop_assert!(p.validate().is_err());
+    }
+}
