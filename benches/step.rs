@@ -1,0 +1,69 @@
+//! Cost of one step (criterion). `cargo bench --bench step`; the figure to read is the
+//! time per step divided by the particle count (printed as ns per particle-step by
+//! criterion's throughput line, "elements" = particles).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use shaketray_kernel::{Counts, Params, PlacementOptions, System};
+
+type Paper2D = System<2, 8192, 8192, 65536>;
+type Line = System<1, 256, 256, 2048>;
+
+fn boxed<T>() -> Box<T> {
+    // SAFETY: an all-zero `System` is a valid empty system (documented on `System`).
+    unsafe { Box::<T>::new_zeroed().assume_init() }
+}
+
+/// The paper's 2D system at (rho_L, rho_S), seed 1, after 2,000 steps of warm-up so that
+/// the contacts are those of a running system, not of the relaxed start.
+fn warmed(rho_l: f64, rho_s: f64) -> Box<Paper2D> {
+    let params = Params::paper_2d();
+    let counts = params.counts_for_area_fractions(rho_l, rho_s).unwrap();
+    let mut sys = boxed::<Paper2D>();
+    sys.init_random(&params, counts, 1, &PlacementOptions::default())
+        .unwrap();
+    sys.step(2_000).unwrap();
+    sys
+}
+
+fn step_2d(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step_2d");
+    for (rl, rs) in [(0.30, 0.25), (0.30, 0.55)] {
+        let mut sys = warmed(rl, rs);
+        group.throughput(Throughput::Elements(sys.len() as u64));
+        group.bench_function(
+            BenchmarkId::from_parameter(format!("{rl:.2}_{rs:.2}_n{}", sys.len())),
+            |b| b.iter(|| sys.step(1).unwrap()),
+        );
+    }
+    group.finish();
+}
+
+fn step_1d(c: &mut Criterion) {
+    let mut line = boxed::<Line>();
+    line.init_block(
+        &Params::paper_1d(),
+        Counts {
+            large: 8,
+            small: 16,
+        },
+    )
+    .unwrap();
+    line.step(2_000).unwrap();
+    let mut group = c.benchmark_group("step_1d");
+    group.throughput(Throughput::Elements(line.len() as u64));
+    group.bench_function("8_16", |b| b.iter(|| line.step(1).unwrap()));
+    group.finish();
+}
+
+fn order_parameter(c: &mut Criterion) {
+    let mut sys = warmed(0.30, 0.25);
+    let mut group = c.benchmark_group("order_parameter");
+    group.throughput(Throughput::Elements(sys.len() as u64));
+    group.bench_function("m40_0.30_0.25", |b| {
+        b.iter(|| sys.order_parameter(40).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, step_2d, step_1d, order_parameter);
+criterion_main!(benches);

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Every test of shaketray: formatting, lints, the Rust tests in the debug and the release
+# profile (the golden values must agree bit for bit in both). Installs what it needs.
+#
+#     bash tests/run-all.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n=== %s\n' "$*"; }
+
+step "toolchain components"
+if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
+    rustup component add rustfmt clippy
+fi
+
+step "cargo fmt --check"
+cargo fmt --all --check
+
+step "cargo clippy (warnings are errors)"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "Rust tests, debug profile"
+cargo test --workspace
+
+step "Rust tests, release profile"
+cargo test --workspace --release
+
+step "all tests passed"
