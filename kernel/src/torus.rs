@@ -74,9 +74,9 @@ impl Torus {
     /// zero, so that mirroring is exact). `None` if not finite or larger than W/8.
     #[inline(always)]
     pub fn units(&self, dx: f64) -> Option<i64> {
-        let q = libm::round(dx * self.per_cm);
+        let q = dx * self.per_cm;
         if libm::fabs(q) <= MAX_STEP {
-            Some(q as i64)
+            Some(round_half_away(q))
         } else {
             None
         }
@@ -95,9 +95,56 @@ impl Torus {
     }
 }
 
+/// `libm::round(x) as i64` for finite |x| < 2^63, without the library call: truncate, then
+/// correct by the fractional part, which x - trunc(x) gives exactly.
+#[inline(always)]
+pub fn round_half_away(x: f64) -> i64 {
+    let t = x as i64;
+    let frac = x - t as f64;
+    // Branch-free: the fraction is as likely above a half as below.
+    t + (frac >= 0.5) as i64 - (frac <= -0.5) as i64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_rounding_matches_libm() {
+        let mut r = crate::rng::SplitMix64::new(3);
+        let specials = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4503599627370495.5,
+            9.0e15,
+            -9.0e15,
+            2.0e18,
+        ];
+        for &x in &specials {
+            assert_eq!(round_half_away(x), libm::round(x) as i64, "{x}");
+        }
+        for _ in 0..100_000 {
+            let bits = r.next_u64();
+            // Random magnitudes from 2^-10 to 2^62, both signs, plus exact halves.
+            let e = (bits % 72) as i32 - 10;
+            let m = (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64 + 1.0;
+            let mut x = libm::ldexp(m, e);
+            if bits & 1 == 1 {
+                x = -x;
+            }
+            if bits & 2 == 2 {
+                x = libm::floor(x) + 0.5;
+            }
+            assert_eq!(round_half_away(x), libm::round(x) as i64, "{x}");
+        }
+    }
 
     #[test]
     fn coordinates_round_trip_and_wrap() {

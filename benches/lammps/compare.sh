@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Side-by-side speed of shaketray and LAMMPS on the same state, same dt, same steps,
+# one core each, in one run on this machine.
+#
+#     bash benches/lammps/compare.sh [STEPS] [W] [RHO_L RHO_S ...]
+#     (defaults: 20000 steps, W = 40, the points (0.30, 0.25) and (0.30, 0.55))
+#
+# Needs LAMMPS's `lmp` on PATH with the GRANULAR package (Debian: apt-get install lammps);
+# this script installs nothing. The state comes from shaketray's own placement (seed 1),
+# written as a LAMMPS data file that both engines read, so both start from the same
+# doubles. LAMMPS runs tests/lammps/in.crosscheck (the model of the cross-check) with its
+# best skin, 0.5 cm; its "Loop time" (setup excluded) is compared with shaketray's
+# stepping time (placement and loading excluded).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+steps=${1:-20000}
+w=${2:-40}
+shift $(( $# > 2 ? 2 : $# )) || true
+points=("$@")
+[ ${#points[@]} -eq 0 ] && points=(0.30 0.25 0.30 0.55)
+lammps_skin=${LAMMPS_SKIN:-0.5}
+
+if ! command -v lmp >/dev/null 2>&1; then
+    echo "error: lmp (LAMMPS) not found; install it with: apt-get install lammps" >&2
+    exit 1
+fi
+cargo build --release --quiet -p shaketray-kernel --example timing
+timing=target/release/examples/timing
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+printf '%-12s %8s %7s %12s %12s %7s\n' "rho_L,rho_S" "N" "steps" "shaketray" "LAMMPS" "ratio"
+for ((k = 0; k < ${#points[@]}; k += 2)); do
+    rl=${points[k]} rs=${points[k+1]}
+    "$timing" export "$rl" "$rs" 1 "$w" "$work/state.data" 2>/dev/null
+    ours=$("$timing" run "$work/state.data" "$steps")
+    n=$(sed -E 's/^shaketray: ([0-9]+) particles.*/\1/' <<<"$ours")
+    ours_ns=$(sed -E 's/.* ([0-9.]+) ns\/particle-step.*/\1/' <<<"$ours")
+    (cd "$work" && lmp -in "$OLDPWD/tests/lammps/in.crosscheck" -var data state.data -var nsteps "$steps" \
+        -var dumpevery "$steps" -var dumpfile dump.txt -var skin "$lammps_skin" -log none -screen lmp.out >/dev/null)
+    loop=$(sed -nE 's/^Loop time of ([0-9.e+-]+) on 1 procs.*/\1/p' "$work/lmp.out")
+    lmp_ns=$(python3 -c "print(f'{$loop * 1e9 / ($steps * $n):.2f}')")
+    ratio=$(python3 -c "print(f'{$lmp_ns / $ours_ns:.2f}')")
+    printf '%-12s %8s %7s %9s ns %9s ns %6sx\n' "$rl,$rs" "$n" "$steps" "$ours_ns" "$lmp_ns" "$ratio"
+done
+echo "(ns per particle-step; ratio = LAMMPS time / shaketray time)"

@@ -1,0 +1,159 @@
+//! Side-by-side timing with LAMMPS (see benches/lammps/compare.sh).
+//!
+//!     timing export RHO_L RHO_S SEED W OUT.data   # kernel placement -> LAMMPS data file
+//!     timing run STATE.data STEPS                 # load that state, time STEPS steps
+//!
+//! Both engines read the same data file, so they start from the same doubles.
+
+use shaketray_kernel::{ExplicitState, Params, PlacementOptions, Species, System};
+use std::io::Write;
+use std::time::Instant;
+
+/// Up to 131,072 particles (W = 240 at the paper's densities needs 95,328).
+type Big = System<2, 131072, 131072, 1048576>;
+
+fn boxed() -> Box<Big> {
+    // SAFETY: an all-zero `System` is a valid empty system (documented on `System`).
+    unsafe { Box::<Big>::new_zeroed().assume_init() }
+}
+
+fn fail(msg: &str) -> ! {
+    eprintln!("error: {msg}");
+    std::process::exit(2);
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("export") if args.len() == 6 => export(&args[1..]),
+        Some("run") if args.len() == 3 => run(
+            &args[1],
+            args[2]
+                .parse()
+                .unwrap_or_else(|_| fail("STEPS must be an integer")),
+        ),
+        _ => fail("usage: timing export RHO_L RHO_S SEED W OUT.data | timing run STATE.data STEPS"),
+    }
+}
+
+fn export(a: &[String]) {
+    let num = |s: &String| {
+        s.parse::<f64>()
+            .unwrap_or_else(|_| fail(&format!("not a number: {s}")))
+    };
+    let mut params = Params::paper_2d();
+    params.box_size = num(&a[3]);
+    let counts = params
+        .counts_for_area_fractions(num(&a[0]), num(&a[1]))
+        .unwrap_or_else(|e| fail(&e.to_string()));
+    let seed: u64 = a[2]
+        .parse()
+        .unwrap_or_else(|_| fail("SEED must be an integer"));
+    let mut sys = boxed();
+    let t0 = Instant::now();
+    let report = sys
+        .init_random(&params, counts, seed, &PlacementOptions::default())
+        .unwrap_or_else(|e| fail(&e.to_string()));
+    eprintln!(
+        "placed {} L + {} S in W = {} ({} iterations, {:.1} s)",
+        counts.large,
+        counts.small,
+        params.box_size,
+        report.iterations,
+        t0.elapsed().as_secs_f64()
+    );
+    let mut out = std::io::BufWriter::new(
+        std::fs::File::create(&a[4]).unwrap_or_else(|e| fail(&e.to_string())),
+    );
+    let w = params.box_size;
+    writeln!(
+        out,
+        "shaketray state: W={w} N_L={} N_S={} seed={seed}\n",
+        counts.large, counts.small
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "{} atoms\n2 atom types\n\n0 {w} xlo xhi\n0 {w} ylo yhi\n-0.5 0.5 zlo zhi\n",
+        sys.len()
+    )
+    .unwrap();
+    writeln!(out, "Atoms # sphere\n").unwrap();
+    for i in 0..sys.len() {
+        let s = sys.species(i);
+        let [x, y] = sys.position(i);
+        writeln!(
+            out,
+            "{} {} {} 1 {x} {y} 0",
+            i + 1,
+            s.index() + 1,
+            params.species[s.index()].diameter
+        )
+        .unwrap();
+    }
+    writeln!(out, "\nVelocities\n").unwrap();
+    for i in 0..sys.len() {
+        let [vx, vy] = sys.velocity(i);
+        writeln!(out, "{} {vx} {vy} 0 0 0 0", i + 1).unwrap();
+    }
+}
+
+fn run(path: &str, steps: u64) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| fail(&format!("{path}: {e}")));
+    let mut w = None;
+    let (mut species, mut pos, mut vel) = (Vec::new(), Vec::new(), Vec::new());
+    let mut section = "";
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.len() >= 4 && f[2] == "xlo" {
+            w = f[1].parse::<f64>().ok();
+        }
+        match f.first() {
+            Some(&"Atoms") => section = "atoms",
+            Some(&"Velocities") => section = "velocities",
+            _ if f.len() >= 6 && section == "atoms" => {
+                species.push(if f[1] == "1" {
+                    Species::Large
+                } else {
+                    Species::Small
+                });
+                pos.push([f[4].parse().unwrap(), f[5].parse().unwrap()]);
+            }
+            _ if f.len() >= 3 && section == "velocities" => {
+                vel.push([f[1].parse().unwrap(), f[2].parse().unwrap()])
+            }
+            _ => {}
+        }
+    }
+    let mut params = Params::paper_2d();
+    params.box_size = w.unwrap_or_else(|| fail("no xlo xhi line"));
+    let mut sys = boxed();
+    if let Ok(skin) = std::env::var("SHAKETRAY_SKIN") {
+        sys.set_neighbour_skin(
+            skin.parse()
+                .unwrap_or_else(|_| fail("SHAKETRAY_SKIN must be a number")),
+        )
+        .unwrap_or_else(|e| fail(&e.to_string()));
+    }
+    sys.init_explicit(
+        &params,
+        &ExplicitState {
+            species: &species,
+            positions: &pos,
+            velocities: &vel,
+            step: 0,
+        },
+    )
+    .unwrap_or_else(|e| fail(&e.to_string()));
+    let t0 = Instant::now();
+    sys.step(steps).unwrap_or_else(|e| fail(&e.to_string()));
+    let secs = t0.elapsed().as_secs_f64();
+    let c = sys.counters();
+    println!(
+        "shaketray: {} particles, {steps} steps, {secs:.3} s, {:.2} ns/particle-step, {} neighbour builds, hash {:#018x}",
+        sys.len(),
+        secs * 1e9 / (steps as f64 * sys.len() as f64),
+        c.neighbour_builds,
+        sys.state_hash()
+    );
+}
