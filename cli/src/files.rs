@@ -1,0 +1,88 @@
+//! Writing results: every finished file appears atomically (written beside its final
+//! name, flushed, then renamed), so a reader or a killed process never sees half of one.
+
+use std::fs;
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::Failure;
+
+/// Write `bytes` to `path` atomically: a temporary file in the same folder (a name
+/// starting with '.', which readers skip), fsync, rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    if let Some(dir) = dir {
+        create_dir(dir)?;
+    }
+    let name = path
+        .file_name()
+        .ok_or_else(|| Failure::Io(format!("{} is not a file name", path.display())))?;
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let io = |e: std::io::Error, what: &Path| Failure::Io(format!("{}: {e}", what.display()));
+    let mut f = fs::File::create(&tmp).map_err(|e| io(e, &tmp))?;
+    f.write_all(bytes).map_err(|e| io(e, &tmp))?;
+    f.sync_all().map_err(|e| io(e, &tmp))?;
+    drop(f);
+    fs::rename(&tmp, path).map_err(|e| io(e, path))
+}
+
+/// Pretty JSON with a final newline; the same value always gives the same bytes.
+pub fn json_bytes<T: Serialize>(value: &T) -> Vec<u8> {
+    let mut v = serde_json::to_vec_pretty(value).expect("serialisable");
+    v.push(b'\n');
+    v
+}
+
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), Failure> {
+    write_atomic(path, &json_bytes(value))
+}
+
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Failure> {
+    let text = fs::read_to_string(path)
+        .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
+    serde_json::from_str(&text)
+        .map_err(|e| Failure::Io(format!("{} is not valid: {e}", path.display())))
+}
+
+pub fn create_dir(dir: &Path) -> Result<(), Failure> {
+    fs::create_dir_all(dir)
+        .map_err(|e| Failure::Io(format!("cannot create folder {}: {e}", dir.display())))
+}
+
+/// Read a numeric CSV with a header line: (header, rows). Empty fields read as NaN.
+pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Failure> {
+    let text = fs::read_to_string(path)
+        .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .ok_or_else(|| Failure::Io(format!("{} is empty", path.display())))?
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .collect();
+    let mut rows = Vec::new();
+    for (i, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let row: Result<Vec<f64>, _> = line
+            .split(',')
+            .map(|f| {
+                let f = f.trim();
+                if f.is_empty() {
+                    Ok(f64::NAN)
+                } else {
+                    f.parse::<f64>()
+                }
+            })
+            .collect();
+        rows.push(row.map_err(|e| Failure::Io(format!("{} line {}: {e}", path.display(), i + 2)))?);
+    }
+    Ok((header, rows))
+}

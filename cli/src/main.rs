@@ -1,0 +1,111 @@
+//! `shaketray`: the command-line front end of the shaketray kernel.
+//!
+//! - `run`: one 2D or 1D simulation; Phi(t) or the L span as CSV, snapshots as PNG, a
+//!   summary JSON.
+//! - `sweep`: a grid of runs (the paper's Figs. 1, 2, 3, 6 or any grid), in parallel,
+//!   resumable, shardable across machines.
+//! - `merge`: put the points of sharded sweeps run elsewhere into one folder.
+//! - `plot`: heat maps of a sweep, Phi(t) curves with snapshots.
+//! - `paper`: every figure of the paper into one folder.
+
+mod files;
+mod paper;
+mod plot;
+mod progress;
+mod run;
+mod setup;
+mod simulate;
+mod sweep;
+
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+/// Why a command failed. Each prints as a sentence; the exit code says which kind.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad arguments (exit 2).
+    Usage(String),
+    /// The kernel refused the parameters or stopped the run (exit 1).
+    Kernel(shaketray_kernel::Error),
+    /// A file could not be read or written (exit 1).
+    Io(String),
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::Usage(m) | Failure::Io(m) => write!(f, "{m}"),
+            Failure::Kernel(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "shaketray",
+    version,
+    about = "Binary granular mixtures on a horizontally oscillating tray (Fujii, Awazu and \
+             Nishimori): runs, sweeps and the paper's figures",
+    after_help = "Every model parameter defaults to the paper's value (MODEL.md). \
+                  Examples:\n  shaketray run\n  shaketray run --dim 1 --n-l 8 --n-s 12\n  \
+                  shaketray sweep --grid fig2 --out fig2\n  shaketray plot map fig2\n  \
+                  shaketray paper --quick"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// One simulation: Phi(t) (2D) or the L span and x_ave^L (1D) as CSV, snapshots as
+    /// PNG, a summary JSON.
+    Run(run::RunArgs),
+    /// A grid of simulations in parallel; finished points are kept and skipped on a rerun.
+    Sweep(sweep::SweepArgs),
+    /// Merge sweep folders (e.g. shards run on other machines) into one.
+    Merge(sweep::MergeArgs),
+    /// Figures from run and sweep folders.
+    Plot(PlotArgs),
+    /// Regenerate every figure of the paper (Figs. 1, 2, 3, 4, 6) into one folder.
+    Paper(paper::PaperArgs),
+}
+
+#[derive(Args, Debug)]
+struct PlotArgs {
+    #[command(subcommand)]
+    what: PlotCommand,
+}
+
+#[derive(Subcommand, Debug)]
+enum PlotCommand {
+    /// Heat map of a two-axis sweep (Figs. 2, 3, 6), with a colour bar.
+    Map(sweep::MapArgs),
+    /// Phi(t) (or the 1D L spacing) of one or more runs, with snapshot panels (Fig. 4).
+    Series(run::SeriesArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(a) => run::command(&a),
+        Command::Sweep(a) => sweep::command(&a),
+        Command::Merge(a) => sweep::merge_command(&a),
+        Command::Plot(p) => match p.what {
+            PlotCommand::Map(a) => sweep::map_command(&a),
+            PlotCommand::Series(a) => run::series_command(&a),
+        },
+        Command::Paper(a) => paper::command(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(match e {
+                Failure::Usage(_) => 2,
+                _ => 1,
+            })
+        }
+    }
+}

@@ -1,0 +1,672 @@
+//! `shaketray run` (one simulation) and `shaketray plot series` (its curves).
+
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use serde::{Deserialize, Serialize};
+use shaketray_kernel::{Counters, Counts, PlacementReport, Species};
+
+use crate::files::{create_dir, read_csv, read_json, write_atomic, write_json};
+use crate::plot::{Curve, Figure, Format, Series, Snapshot};
+use crate::progress::{Progress, Style};
+use crate::setup::Setup;
+use crate::simulate::{simulate, Observer, Outcome, Particle, Sample};
+use crate::Failure;
+
+/// Every model parameter of MODEL.md and the run protocol; unset flags take the paper's
+/// value for the chosen dimension.
+#[derive(Args, Debug, Clone, Default)]
+pub struct ModelArgs {
+    /// Dimension: 2 (the W x W tray) or 1 (the line of the paper's Fig. 5)
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub dim: Option<u8>,
+    /// Box side (2D) or line length (1D) W, cm [default: 40 in 2D, 20 in 1D]
+    #[arg(long)]
+    pub w: Option<f64>,
+    /// Time step dt, s [default: 1e-4]
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Elastic constant k, dyn/cm [default: 1e4]
+    #[arg(long)]
+    pub k: Option<f64>,
+    /// Tray amplitude A, cm [default: 10]
+    #[arg(long)]
+    pub amplitude: Option<f64>,
+    /// Tray frequency nu, Hz [default: 2]
+    #[arg(long)]
+    pub frequency: Option<f64>,
+    /// Mass of an L particle m_L, g [default: 1]
+    #[arg(long)]
+    pub m_l: Option<f64>,
+    /// Mass of an S particle m_S, g [default: 0.025]
+    #[arg(long)]
+    pub m_s: Option<f64>,
+    /// Diameter D_L, cm [default: 1]
+    #[arg(long)]
+    pub d_l: Option<f64>,
+    /// Diameter D_S, cm [default: 0.5]
+    #[arg(long)]
+    pub d_s: Option<f64>,
+    /// Tray friction mu_L, g/s [default: 1]
+    #[arg(long)]
+    pub mu_l: Option<f64>,
+    /// Tray friction mu_S, g/s [default: 1]
+    #[arg(long)]
+    pub mu_s: Option<f64>,
+    /// Restitution e_LL [default: 0.2]
+    #[arg(long)]
+    pub e_ll: Option<f64>,
+    /// Restitution e_LS = e_SL [default: 0.5]
+    #[arg(long)]
+    pub e_ls: Option<f64>,
+    /// Restitution e_SS [default: 0.9]
+    #[arg(long)]
+    pub e_ss: Option<f64>,
+    /// Area fraction of L, 2D [default: 0.30]
+    #[arg(long)]
+    pub rho_l: Option<f64>,
+    /// Area fraction of S, 2D [default: 0.25]
+    #[arg(long)]
+    pub rho_s: Option<f64>,
+    /// Number of L particles (overrides --rho-l) [1D default: 6]
+    #[arg(long)]
+    pub n_l: Option<usize>,
+    /// Number of S particles (overrides --rho-s) [1D default: 10]
+    #[arg(long)]
+    pub n_s: Option<usize>,
+    /// Seed of the random initial state (2D); in a sweep, the base of the derived seeds
+    /// [default: 1]
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Run length T, s [default: 200]
+    #[arg(long)]
+    pub t_end: Option<f64>,
+    /// Sampling interval of Phi (2D) or of the L span (1D), s [default: 0.05]
+    #[arg(long)]
+    pub sample_every: Option<f64>,
+    /// Phi_av averages the samples of the last this many seconds [default: 20 periods]
+    #[arg(long)]
+    pub average_over: Option<f64>,
+    /// Start tau of the 1D window [tau, T] of x_ave^L and the MSD, s [default: 100, or T/2
+    /// when T < 100 s]
+    #[arg(long)]
+    pub tau: Option<f64>,
+    /// Cells per side M of the Phi grid [default: 40]
+    #[arg(long)]
+    pub cells: Option<usize>,
+}
+
+impl ModelArgs {
+    /// The setup these flags describe, on top of the paper's defaults for `dim`.
+    pub fn setup(&self, default_dim: u8) -> Result<Setup, Failure> {
+        let dim = self.dim.unwrap_or(default_dim);
+        let mut s = Setup::paper(dim);
+        let set = |slot: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *slot = v;
+            }
+        };
+        set(&mut s.w, self.w);
+        set(&mut s.dt, self.dt);
+        set(&mut s.k, self.k);
+        set(&mut s.amplitude, self.amplitude);
+        set(&mut s.m_l, self.m_l);
+        set(&mut s.m_s, self.m_s);
+        set(&mut s.d_l, self.d_l);
+        set(&mut s.d_s, self.d_s);
+        set(&mut s.mu_l, self.mu_l);
+        set(&mut s.mu_s, self.mu_s);
+        set(&mut s.e_ll, self.e_ll);
+        set(&mut s.e_ls, self.e_ls);
+        set(&mut s.e_ss, self.e_ss);
+        set(&mut s.t_end, self.t_end);
+        set(&mut s.sample_every, self.sample_every);
+        if let Some(f) = self.frequency {
+            s.frequency = f;
+            if f > 0.0 {
+                s.average_over = 20.0 / f;
+            }
+        }
+        set(&mut s.average_over, self.average_over);
+        if s.tau > s.t_end {
+            s.tau = s.t_end / 2.0;
+        }
+        set(&mut s.tau, self.tau);
+        if let Some(c) = self.cells {
+            s.cells = c;
+        }
+        if let Some(seed) = self.seed {
+            s.seed = seed;
+        }
+        if dim == 1 && (self.rho_l.is_some() || self.rho_s.is_some()) {
+            return Err(Failure::Usage(
+                "area fractions are 2D; a 1D run takes --n-l and --n-s".into(),
+            ));
+        }
+        if let Some(r) = self.rho_l {
+            s.rho_l = Some(r);
+        }
+        if let Some(r) = self.rho_s {
+            s.rho_s = Some(r);
+        }
+        if let Some(n) = self.n_l {
+            s.n_l = Some(n);
+            s.rho_l = None;
+        }
+        if let Some(n) = self.n_s {
+            s.n_s = Some(n);
+            s.rho_s = None;
+        }
+        Ok(s)
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Output folder
+    #[arg(long, short, default_value = "shaketray-run")]
+    pub out: PathBuf,
+    /// Snapshot times, s, comma-separated [default: 0,30,60,70 (the paper's Fig. 4) and T;
+    /// 1D: 0, tau and T]
+    #[arg(long, value_delimiter = ',')]
+    pub snapshots: Option<Vec<f64>>,
+    /// Snapshot image formats
+    #[arg(long, value_delimiter = ',', default_value = "png")]
+    pub format: Vec<Format>,
+    /// No progress output
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The numbers a run or a sweep point ends with (no timings: these must not depend on
+/// the machine).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Results {
+    pub steps: u64,
+    /// 64-bit FNV-1a state hash of the final state (kernel `state_hash`).
+    pub state_hash: String,
+    /// 2D: Phi_av over (T - average_over, T] and the number of samples it averages.
+    pub phi_av: Option<f64>,
+    pub phi_av_samples: u64,
+    pub phi_final: Option<f64>,
+    /// 1D: x_ave^L (cm) and the MSD (cm^2) over [tau, T], sampled after every step.
+    pub x_ave_l: Option<f64>,
+    pub msd: Option<f64>,
+    pub window_steps_sampled: u64,
+    pub deepest_overlap_seen_cm: f64,
+    pub neighbour_builds: u64,
+}
+
+impl Results {
+    pub fn of(o: &Outcome) -> Results {
+        Results {
+            steps: o.steps,
+            state_hash: format!("{:#018x}", o.state_hash),
+            phi_av: o.phi_av,
+            phi_av_samples: o.phi_av_samples,
+            phi_final: o.phi_final,
+            x_ave_l: o.x_ave,
+            msd: o.msd,
+            window_steps_sampled: o.window_samples,
+            deepest_overlap_seen_cm: o.counters.deepest_overlap_seen,
+            neighbour_builds: o.counters.neighbour_builds,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CountsJson {
+    pub large: usize,
+    pub small: usize,
+}
+
+impl From<Counts> for CountsJson {
+    fn from(c: Counts) -> Self {
+        CountsJson {
+            large: c.large,
+            small: c.small,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PlacementJson {
+    pub fire_iterations: u32,
+    pub max_overlap_cm: f64,
+    pub max_overlap_fraction: f64,
+}
+
+impl From<&PlacementReport> for PlacementJson {
+    fn from(r: &PlacementReport) -> Self {
+        PlacementJson {
+            fire_iterations: r.iterations,
+            max_overlap_cm: r.max_overlap,
+            max_overlap_fraction: r.max_overlap_fraction,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Performance {
+    pub wall_time_s: f64,
+    pub steps_per_second: f64,
+    pub particle_steps_per_second: f64,
+    pub ns_per_particle_step: f64,
+}
+
+impl Performance {
+    pub fn of(o: &Outcome) -> Performance {
+        let ps = o.steps as f64 * o.counts.total() as f64;
+        let t = o.wall_time_s.max(1e-9);
+        Performance {
+            wall_time_s: o.wall_time_s,
+            steps_per_second: o.steps_per_second(),
+            particle_steps_per_second: ps / t,
+            ns_per_particle_step: if ps > 0.0 { t * 1e9 / ps } else { 0.0 },
+        }
+    }
+}
+
+/// `summary.json` of a run.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunSummary {
+    pub shaketray: String,
+    pub setup: Setup,
+    pub counts: CountsJson,
+    pub placement: Option<PlacementJson>,
+    pub results: Results,
+    pub counters: CountersJson,
+    pub performance: Performance,
+    /// Data files, relative to the run folder.
+    pub series: String,
+    pub snapshots: Vec<SnapshotEntry>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SnapshotEntry {
+    pub t: f64,
+    pub csv: String,
+    pub images: Vec<String>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CountersJson {
+    pub contacts: u64,
+    pub listed_pairs: u64,
+    pub neighbour_builds: u64,
+    pub neighbour_fallbacks: u64,
+    pub deepest_overlap_cm: f64,
+    pub deepest_overlap_seen_cm: f64,
+}
+
+impl From<Counters> for CountersJson {
+    fn from(c: Counters) -> Self {
+        CountersJson {
+            contacts: c.contacts,
+            listed_pairs: c.listed_pairs,
+            neighbour_builds: c.neighbour_builds,
+            neighbour_fallbacks: c.neighbour_fallbacks,
+            deepest_overlap_cm: c.deepest_overlap,
+            deepest_overlap_seen_cm: c.deepest_overlap_seen,
+        }
+    }
+}
+
+/// Writes the series CSV as it goes, the snapshots as they come, and shows progress.
+struct RunWriter<'a> {
+    setup: &'a Setup,
+    dir: &'a Path,
+    formats: &'a [Format],
+    series: BufWriter<fs::File>,
+    snapshots: Vec<SnapshotEntry>,
+    progress: Progress,
+    note: String,
+    style: Style,
+}
+
+impl Observer for RunWriter<'_> {
+    fn placed(&mut self, counts: Counts, report: Option<&PlacementReport>) {
+        if self.style != Style::Quiet {
+            match report {
+                Some(r) => eprintln!(
+                    "{} L + {} S particles placed ({} FIRE iterations, largest overlap {:.2e} cm)",
+                    counts.large, counts.small, r.iterations, r.max_overlap
+                ),
+                None => eprintln!(
+                    "{} L + {} S particles in the 1D block state",
+                    counts.large, counts.small
+                ),
+            }
+        }
+    }
+
+    fn sample(&mut self, s: &Sample) -> Result<(), Failure> {
+        let line = match *s {
+            Sample::Phi { t, phi, .. } => {
+                self.note = format!("Phi = {phi:+.3}");
+                format!("{t:.4},{phi:.6}")
+            }
+            Sample::Line {
+                t,
+                span,
+                spacing,
+                x_ave,
+                ..
+            } => {
+                self.note = format!("L spacing = {spacing:.3} cm");
+                let x = x_ave.map(|v| format!("{v:.6}")).unwrap_or_default();
+                format!("{t:.4},{span:.6},{spacing:.6},{x}")
+            }
+        };
+        writeln!(self.series, "{line}").map_err(|e| Failure::Io(format!("series CSV: {e}")))
+    }
+
+    fn snapshot(&mut self, t: f64, particles: &[Particle]) -> Result<(), Failure> {
+        let name = format!("t{t:06.1}");
+        let csv = snapshot_csv(particles);
+        let rel = format!("snapshots/{name}.csv");
+        write_atomic(&self.dir.join(&rel), csv.as_bytes())?;
+        let fig = Figure::Snapshot(snapshot_of(
+            self.setup,
+            particles,
+            format!("t = {} s", fmt_t(t)),
+        ));
+        let images = fig.save(&self.dir.join("snapshots").join(&name), self.formats)?;
+        self.snapshots.push(SnapshotEntry {
+            t,
+            csv: rel,
+            images: images
+                .iter()
+                .map(|p| format!("snapshots/{}", p.file_name().unwrap().to_string_lossy()))
+                .collect(),
+        });
+        Ok(())
+    }
+
+    fn progress(&mut self, step: u64, end: u64) {
+        self.progress.update(step, end, &self.note);
+    }
+}
+
+fn fmt_t(t: f64) -> String {
+    crate::plot::fmt_num((t * 1000.0).round() / 1000.0)
+}
+
+/// A snapshot figure of these particles under `setup`.
+pub fn snapshot_of(setup: &Setup, particles: &[Particle], title: String) -> Snapshot {
+    Snapshot {
+        particles: particles.to_vec(),
+        dimension: setup.dimension,
+        w: setup.w,
+        d_l: setup.d_l,
+        d_s: setup.d_s,
+        title,
+    }
+}
+
+/// species (0 = L, 1 = S), x, y in cm.
+pub fn snapshot_csv(particles: &[Particle]) -> String {
+    let mut s = String::from("species,x_cm,y_cm\n");
+    for p in particles {
+        s.push_str(&format!(
+            "{},{:.6},{:.6}\n",
+            p.species.index(),
+            p.pos[0],
+            p.pos[1]
+        ));
+    }
+    s
+}
+
+pub fn read_snapshot_csv(path: &Path) -> Result<Vec<Particle>, Failure> {
+    let (_, rows) = read_csv(path)?;
+    rows.iter()
+        .map(|r| {
+            let species = match r.first().copied() {
+                Some(0.0) => Species::Large,
+                Some(1.0) => Species::Small,
+                _ => return Err(Failure::Io(format!("{}: bad species", path.display()))),
+            };
+            Ok(Particle {
+                species,
+                pos: [
+                    r.get(1).copied().unwrap_or(0.0),
+                    r.get(2).copied().unwrap_or(0.0),
+                ],
+            })
+        })
+        .collect()
+}
+
+/// The paper's Fig. 4 times and T (2D), or 0, tau and T (1D).
+fn default_snapshots(s: &Setup) -> Vec<f64> {
+    if s.dimension == 1 {
+        vec![0.0, s.tau, s.t_end]
+    } else {
+        let mut v: Vec<f64> = [0.0, 30.0, 60.0, 70.0]
+            .into_iter()
+            .filter(|t| *t <= s.t_end)
+            .collect();
+        v.push(s.t_end);
+        v
+    }
+}
+
+pub fn command(a: &RunArgs) -> Result<(), Failure> {
+    let setup = a.model.setup(2)?;
+    let summary = execute(&setup, a.snapshots.clone(), &a.out, &a.format, a.quiet)?;
+    let r = &summary.results;
+    if setup.dimension == 2 {
+        println!(
+            "Phi_av = {:.4} over the last {} s ({} samples), final Phi = {:.4}, state hash {}",
+            r.phi_av.unwrap_or(f64::NAN),
+            setup.average_over,
+            r.phi_av_samples,
+            r.phi_final.unwrap_or(f64::NAN),
+            r.state_hash
+        );
+    } else {
+        println!(
+            "x_ave^L = {} cm, MSD = {} cm^2 over [{}, {}] s, state hash {}",
+            r.x_ave_l.map_or("n/a".into(), |v| format!("{v:.4}")),
+            r.msd.map_or("n/a".into(), |v| format!("{v:.4}")),
+            setup.tau,
+            setup.t_end,
+            r.state_hash
+        );
+    }
+    println!(
+        "{} steps in {:.1} s ({:.0} steps/s); results in {}",
+        r.steps,
+        summary.performance.wall_time_s,
+        summary.performance.steps_per_second,
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// Run `setup` into `dir`: the series CSV, snapshots and `summary.json` (written last, so
+/// its presence means the run finished).
+pub fn execute(
+    setup: &Setup,
+    snapshots: Option<Vec<f64>>,
+    dir: &Path,
+    formats: &[Format],
+    quiet: bool,
+) -> Result<RunSummary, Failure> {
+    setup.check()?;
+    setup.params()?;
+    create_dir(dir)?;
+    let series_name = if setup.dimension == 2 {
+        "phi.csv"
+    } else {
+        "line.csv"
+    };
+    let file = fs::File::create(dir.join(series_name))
+        .map_err(|e| Failure::Io(format!("{}: {e}", dir.join(series_name).display())))?;
+    let mut series = BufWriter::new(file);
+    let header = if setup.dimension == 2 {
+        "t_s,phi"
+    } else {
+        "t_s,l_span_cm,l_spacing_cm,x_ave_l_so_far_cm"
+    };
+    writeln!(series, "{header}").map_err(|e| Failure::Io(e.to_string()))?;
+    let times = snapshots.unwrap_or_else(|| default_snapshots(setup));
+    let style = Style::detect(quiet);
+    let mut w = RunWriter {
+        setup,
+        dir,
+        formats,
+        series,
+        snapshots: Vec::new(),
+        progress: Progress::new(style, format!("t_end = {} s", setup.t_end)),
+        note: String::new(),
+        style,
+    };
+    let outcome = simulate(setup, &times, &mut w)?;
+    w.series
+        .flush()
+        .map_err(|e| Failure::Io(format!("series CSV: {e}")))?;
+    let summary = RunSummary {
+        shaketray: env!("CARGO_PKG_VERSION").into(),
+        setup: setup.clone(),
+        counts: outcome.counts.into(),
+        placement: outcome.placement.as_ref().map(PlacementJson::from),
+        results: Results::of(&outcome),
+        counters: outcome.counters.into(),
+        performance: Performance::of(&outcome),
+        series: series_name.into(),
+        snapshots: w.snapshots,
+    };
+    write_json(&dir.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SeriesArgs {
+    /// Run folders (each with summary.json and phi.csv or line.csv)
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Snapshot panels of the first run at these times, s (comma-separated; those the
+    /// run saved) [default: every saved snapshot before T, up to 5]
+    #[arg(long, value_delimiter = ',')]
+    pub snapshots: Option<Vec<f64>>,
+    /// No snapshot panels
+    #[arg(long)]
+    pub no_snapshots: bool,
+    /// Output file without extension [default: <first run>/series]
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    #[arg(long, value_delimiter = ',', default_value = "png,svg")]
+    pub format: Vec<Format>,
+}
+
+pub fn series_command(a: &SeriesArgs) -> Result<(), Failure> {
+    let fig = series_figure(a)?;
+    let base = a.out.clone().unwrap_or_else(|| a.runs[0].join("series"));
+    for p in fig.save(&base, &a.format)? {
+        println!("{}", p.display());
+    }
+    Ok(())
+}
+
+pub fn series_figure(a: &SeriesArgs) -> Result<Figure, Failure> {
+    let mut curves = Vec::new();
+    let mut first: Option<RunSummary> = None;
+    for dir in &a.runs {
+        let summary: RunSummary = read_json(&dir.join("summary.json"))?;
+        let (_, rows) = read_csv(&dir.join(&summary.series))?;
+        let col = if summary.setup.dimension == 2 { 1 } else { 2 };
+        let s = &summary.setup;
+        let label = if s.dimension == 2 {
+            format!(
+                "{}: {} L + {} S, seed {}",
+                dir.file_name()
+                    .map(|n| n.to_string_lossy().to_string())
+                    .unwrap_or_default(),
+                summary.counts.large,
+                summary.counts.small,
+                s.seed
+            )
+        } else {
+            format!(
+                "N_L = {}, N_S = {}",
+                summary.counts.large, summary.counts.small
+            )
+        };
+        curves.push(Curve {
+            label,
+            points: rows
+                .iter()
+                .filter(|r| r.len() > col && r[col].is_finite())
+                .map(|r| (r[0], r[col]))
+                .collect(),
+        });
+        if first.is_none() {
+            first = Some(summary);
+        }
+    }
+    let first = first.expect("at least one run");
+    let two_d = first.setup.dimension == 2;
+    let mut snaps = Vec::new();
+    if !a.no_snapshots {
+        let wanted: Vec<&SnapshotEntry> = match &a.snapshots {
+            Some(ts) => ts
+                .iter()
+                .map(|t| {
+                    first
+                        .snapshots
+                        .iter()
+                        .find(|e| (e.t - t).abs() < 1e-6)
+                        .ok_or_else(|| {
+                            Failure::Usage(format!(
+                                "{} has no snapshot at t = {t} s (it has {:?})",
+                                a.runs[0].display(),
+                                first.snapshots.iter().map(|e| e.t).collect::<Vec<_>>()
+                            ))
+                        })
+                })
+                .collect::<Result<_, _>>()?,
+            None => first
+                .snapshots
+                .iter()
+                .filter(|e| e.t < first.setup.t_end || first.snapshots.len() <= 5)
+                .take(5)
+                .collect(),
+        };
+        for e in wanted {
+            let particles = read_snapshot_csv(&a.runs[0].join(&e.csv))?;
+            snaps.push((
+                e.t,
+                snapshot_of(&first.setup, &particles, format!("t = {} s", fmt_t(e.t))),
+            ));
+        }
+    }
+    let s = &first.setup;
+    let title = if two_d {
+        match (s.rho_l, s.rho_s) {
+            (Some(l), Some(r)) => format!("Φ(t) at (ρ_L, ρ_S) = ({l:.2}, {r:.2}), W = {} cm", s.w),
+            _ => format!(
+                "Φ(t), {} L + {} S, W = {} cm",
+                first.counts.large, first.counts.small, s.w
+            ),
+        }
+    } else {
+        format!("1D: L spacing, W = {} cm", s.w)
+    };
+    Ok(Figure::Series(Series {
+        title,
+        y_label: if two_d {
+            "Φ(t)".into()
+        } else {
+            "L spacing (cm)".into()
+        },
+        curves,
+        y_range: if two_d { Some((-1.0, 1.0)) } else { None },
+        snapshots: snaps,
+    }))
+}
