@@ -5,8 +5,8 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use shaketray_kernel::{Counts, Params, PlacementOptions, System};
 
-type Paper2D = System<2, 8192, 8192, 65536>;
-type Line = System<1, 256, 256, 2048>;
+type Paper2D = System<2, 8192, 8192, 49152>;
+type Line = System<1, 256, 256, 1536>;
 
 fn boxed<T>() -> Box<T> {
     // SAFETY: an all-zero `System` is a valid empty system (documented on `System`).

@@ -171,7 +171,7 @@ fn kernel_matches_lammps() {
         step: 0,
     };
 
-    let mut sys: Box<System<2, 1024, 4096, 8192>> = Box::new(System::new());
+    let mut sys: Box<System<2, 1024, 4096, 6144>> = Box::new(System::new());
     sys.init_explicit(&params, &state).expect("init_explicit");
     assert_eq!(sys.len(), initial.len());
 

@@ -7,8 +7,8 @@
 
 use shaketray_kernel::{Counts, Params, PlacementOptions, System};
 
-type Paper2D = System<2, 8192, 8192, 65536>;
-type Line = System<1, 256, 256, 2048>;
+type Paper2D = System<2, 8192, 8192, 49152>;
+type Line = System<1, 256, 256, 1536>;
 
 fn main() {
     let params = Params::paper_2d();

@@ -7,7 +7,7 @@
 use shaketray_kernel::{Params, PlacementOptions, System};
 use std::time::Instant;
 
-type Paper2D = System<2, 8192, 8192, 65536>;
+type Paper2D = System<2, 8192, 8192, 49152>;
 
 fn main() {
     let params = Params::paper_2d();

@@ -10,7 +10,7 @@ use std::io::Write;
 use std::time::Instant;
 
 /// Up to 131,072 particles (W = 240 at the paper's densities needs 95,328).
-type Big = System<2, 131072, 131072, 1048576>;
+type Big = System<2, 131072, 131072, 786432>;
 
 fn boxed() -> Box<Big> {
     // SAFETY: an all-zero `System` is a valid empty system (documented on `System`).

@@ -42,7 +42,8 @@ pub enum Contact<const D: usize> {
     TooDeep(f64),
 }
 
-/// Contact force f_ij on particle i (Eq. 3): `dr = r_i - r_j` (minimum image), `dv = v_i - v_j`.
+/// Contact force f_ij on particle i (Eq. 3): `dr = r_i - r_j` (minimum image), `dv = v_i - v_j`
+/// (asked for only when the pair touches).
 ///
 /// f_ij = k (dr/d) (reach - d) - gamma (v_i - v_j) for d <= reach. The damping acts on the
 /// whole relative velocity (MODEL.md section 2). Antisymmetric to the bit: `dr -> -dr`,
@@ -50,14 +51,32 @@ pub enum Contact<const D: usize> {
 #[inline(always)]
 pub fn contact_force<const D: usize>(
     dr: [f64; D],
-    dv: [f64; D],
+    dv: impl FnOnce() -> [f64; D],
     law: &PairLaw,
     stiffness: f64,
 ) -> Contact<D> {
+    contact_force_at(dr, squared_length(dr), dv, law, stiffness)
+}
+
+/// |dr|^2, summed over the axes in order.
+#[inline(always)]
+pub fn squared_length<const D: usize>(dr: [f64; D]) -> f64 {
     let mut d_sq = 0.0;
     for a in 0..D {
         d_sq += dr[a] * dr[a];
     }
+    d_sq
+}
+
+/// [`contact_force`] with `d_sq = squared_length(dr)` already at hand.
+#[inline(always)]
+pub fn contact_force_at<const D: usize>(
+    dr: [f64; D],
+    d_sq: f64,
+    dv: impl FnOnce() -> [f64; D],
+    law: &PairLaw,
+    stiffness: f64,
+) -> Contact<D> {
     if d_sq > law.reach_sq {
         return Contact::Apart;
     }
@@ -67,6 +86,7 @@ pub fn contact_force<const D: usize>(
         return Contact::TooDeep(overlap);
     }
     let spring = stiffness * overlap / d;
+    let dv = dv();
     let mut f = [0.0; D];
     for a in 0..D {
         f[a] = spring * dr[a] - law.damping * dv[a];

@@ -16,7 +16,7 @@
 //! use shaketray_kernel::{Params, PlacementOptions, System};
 //! let params = Params::paper_2d();
 //! let counts = params.counts_for_area_fractions(0.05, 0.05).unwrap(); // 102 L + 407 S
-//! let mut sys = Box::new(System::<2, 1024, 4096, 8192>::new());
+//! let mut sys = Box::new(System::<2, 1024, 4096, 6144>::new());
 //! sys.init_random(&params, counts, 1, &PlacementOptions::default()).unwrap();
 //! sys.step(100).unwrap();
 //! let phi = sys.order_parameter(40).unwrap();

@@ -13,19 +13,20 @@
 use crate::contact::PairLaw;
 use crate::torus::Torus;
 
-const NONE: u32 = u32::MAX;
-
 /// Fixed-capacity cell list and Verlet list for up to `N` particles in up to `G` cells,
 /// holding up to `P` pairs.
 pub struct Neighbours<const D: usize, const N: usize, const G: usize, const P: usize> {
     /// All rows, back to back: row i is `partners[row_end[i-1]..row_end[i]]`.
     pub(crate) partners: [u32; P],
+    /// The row (first particle i) of each listed pair, so the pairs can be walked flat,
+    /// with the pair's species combination 2 s_i + s_j in the top two bits.
+    pub(crate) owners: [u32; P],
     pub(crate) row_end: [u32; N],
     /// Coordinates when the list was built.
-    reference: [[u64; D]; N],
-    /// Scratch: head of each cell's linked list (also lent to the order parameter).
+    pub(crate) reference: [[u64; D]; N],
+    /// Scratch: end of each cell's run in `cell_next` (also lent to the order parameter).
     pub(crate) cell_head: [u32; G],
-    /// Scratch: next particle in the same cell.
+    /// Scratch: the particles, sorted by cell.
     cell_next: [u32; N],
     /// Skin of the list now held (0 after an overflow fallback), cm.
     held_skin: f64,
@@ -36,10 +37,23 @@ pub struct Neighbours<const D: usize, const N: usize, const G: usize, const P: u
     pub(crate) cells_per_side: usize,
 }
 
+/// Bits of a particle index in [`Neighbours::owners`]; the two above hold the pair type.
+pub const OWNER_BITS: u32 = 30;
+/// Mask of the particle index in an `owners` entry.
+pub const OWNER_MASK: u32 = (1 << OWNER_BITS) - 1;
+
 impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<D, N, G, P> {
+    const INDEX_FITS: () = assert!(
+        N <= OWNER_MASK as usize,
+        "particle capacity must stay below 2^30"
+    );
+
     pub const fn new() -> Self {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::INDEX_FITS;
         Neighbours {
             partners: [0; P],
+            owners: [0; P],
             row_end: [0; N],
             reference: [[0; D]; N],
             cell_head: [0; G],
@@ -72,6 +86,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         }
         // 2 |dr - u| <= skin, with a margin far above round-off.
         4.0 * half_diag_sq < self.held_skin * self.held_skin * 0.999
+    }
+
+    /// Number of listed pairs.
+    #[inline(always)]
+    pub fn pair_count(&self, len: usize) -> usize {
+        if len == 0 {
+            0
+        } else {
+            self.row_end[len - 1] as usize
+        }
     }
 
     /// Partners j > i of particle i, ascending.
@@ -135,18 +159,32 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         let side = self.grid_side(torus.side, max_reach + skin);
         self.cells_per_side = side;
         let cells = side.pow(D as u32);
+        // Counting sort of the particles by cell: afterwards `order` lists them cell by
+        // cell (ascending index within a cell) and `cell_head[c]` is the end of cell c in it.
         for head in self.cell_head[..cells].iter_mut() {
-            *head = NONE;
+            *head = 0;
         }
         for (i, q) in pos.iter().enumerate() {
             let c = cell_of(q, side);
-            self.cell_next[i] = self.cell_head[c];
-            self.cell_head[c] = i as u32;
+            self.row_end[i] = c as u32; // scratch: rows are rebuilt below
+            self.cell_head[c] += 1;
+        }
+        let mut sum = 0u32;
+        for head in self.cell_head[..cells].iter_mut() {
+            let count = *head;
+            *head = sum;
+            sum += count;
+        }
+        for i in 0..n {
+            let c = self.row_end[i] as usize;
+            self.cell_next[self.cell_head[c] as usize] = i as u32;
+            self.cell_head[c] += 1;
         }
         let mut cutoff_sq = [[0.0; 2]; 2];
         for a in 0..2 {
             for b in 0..2 {
-                let r = laws[a][b].reach + skin;
+                // In fixed-point units, to compare with squared unit offsets directly.
+                let r = (laws[a][b].reach + skin) * torus.per_cm;
                 cutoff_sq[a][b] = r * r;
             }
         }
@@ -157,63 +195,126 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             2 => &[0, 1],
             _ => &[side - 1, 0, 1],
         };
+        let wrap = |c: usize| if c >= side { c - side } else { c };
+        let order = &self.cell_next;
+        let heads = &self.cell_head;
         let mut end = 0usize;
         for i in 0..n {
             let qi = pos[i];
             let si = species[i] as usize;
-            let mut home = [0usize; D];
-            for a in 0..D {
-                home[a] = Torus::bin(qi[a], side);
-            }
             let start = end;
-            let mut overflow = false;
-            let heads = &self.cell_head;
-            let next = &self.cell_next;
             let partners = &mut self.partners;
-            let mut visit = |c: usize| {
-                let mut j = heads[c];
-                while j != NONE {
+            // Cells first..=last (consecutive in the sorted order) as one run.
+            let mut visit = |first: usize, last: usize| {
+                let from = if first == 0 {
+                    0
+                } else {
+                    heads[first - 1] as usize
+                };
+                let run = &order[from..heads[last] as usize];
+                // Branch-free: every candidate is written, and kept only if it is a
+                // partner j > i within the cutoff (the tests are as good as random).
+                for &j in run {
                     let ju = j as usize;
-                    if ju > i {
-                        let mut d_sq = 0.0;
-                        for a in 0..D {
-                            let d = torus.displacement(qi[a], pos[ju][a]);
-                            d_sq += d * d;
-                        }
-                        if d_sq < cutoff_sq[si][species[ju] as usize] {
-                            if end == P {
-                                overflow = true;
-                            } else {
-                                partners[end] = j;
-                                end += 1;
-                            }
-                        }
+                    let mut d_sq = 0.0;
+                    for a in 0..D {
+                        let d = Torus::offset(qi[a], pos[ju][a]) as f64;
+                        d_sq += d * d;
                     }
-                    j = next[ju];
+                    let keep = (ju > i) & (d_sq < cutoff_sq[si][species[ju] as usize]);
+                    partners[end.min(P - 1)] = j;
+                    end += keep as usize;
+                }
+            };
+            let hx = Torus::bin(qi[0], side);
+            // Along x the three cells of a stencil row are one run unless the row wraps.
+            let mut visit_row = |row: usize| {
+                if side >= 3 && hx >= 1 && hx + 1 < side {
+                    visit(row + hx - 1, row + hx + 1);
+                } else {
+                    for &o in stencil {
+                        let c = row + wrap(hx + o);
+                        visit(c, c);
+                    }
                 }
             };
             if D == 1 {
-                for &o in stencil {
-                    visit((home[0] + o) % side);
-                }
+                visit_row(0);
             } else {
+                let hy = Torus::bin(qi[D - 1], side);
                 for &oy in stencil {
-                    let cy = (home[1] + oy) % side;
-                    for &ox in stencil {
-                        visit((home[0] + ox) % side + side * cy);
-                    }
+                    visit_row(side * wrap(hy + oy));
                 }
             }
-            if overflow {
+            // The last slot is scratch for the branch-free writes.
+            if end >= P {
                 return Err(i);
             }
             sort_ascending(&mut self.partners[start..end]);
+            for (owner, &j) in self.owners[start..end]
+                .iter_mut()
+                .zip(&self.partners[start..end])
+            {
+                *owner = i as u32 | ((2 * si as u32 + species[j as usize] as u32) << OWNER_BITS);
+            }
             self.row_end[i] = end as u32;
         }
         let pairs = end;
         self.reference[..n].copy_from_slice(pos);
         self.held_skin = skin;
         Ok(pairs)
+    }
+
+    /// Renumber the particles in cell order (row-major on a grid of `side` cells per side,
+    /// capped by G; ascending old index within a cell), permuting `pos` and `species` in
+    /// place. Uses the cell scratch; invalidates the list.
+    pub fn number_spatially(&mut self, pos: &mut [[u64; D]], species: &mut [u8], side: usize) {
+        const DONE: u32 = 1 << 31;
+        let n = pos.len();
+        if n >= DONE as usize {
+            return;
+        }
+        let cap = if D == 1 { G } else { isqrt(G) };
+        let side = side.clamp(1, cap.max(1));
+        let cells = side.pow(D as u32);
+        for head in self.cell_head[..cells].iter_mut() {
+            *head = 0;
+        }
+        for q in pos.iter() {
+            self.cell_head[cell_of(q, side)] += 1;
+        }
+        let mut sum = 0u32;
+        for head in self.cell_head[..cells].iter_mut() {
+            let count = *head;
+            *head = sum;
+            sum += count;
+        }
+        // dest[i]: the new index of particle i.
+        let dest = &mut self.row_end;
+        for (i, q) in pos.iter().enumerate() {
+            let c = cell_of(q, side);
+            dest[i] = self.cell_head[c];
+            self.cell_head[c] += 1;
+        }
+        // Apply the permutation cycle by cycle, marking each visited slot.
+        for start in 0..n {
+            if dest[start] & DONE != 0 {
+                continue;
+            }
+            let (mut q, mut s) = (pos[start], species[start]);
+            let mut at = start;
+            loop {
+                let to = dest[at] as usize;
+                dest[at] |= DONE;
+                core::mem::swap(&mut q, &mut pos[to]);
+                core::mem::swap(&mut s, &mut species[to]);
+                if to == start {
+                    break;
+                }
+                at = to;
+            }
+        }
+        self.invalidate();
     }
 
     /// Cells per side: as many as fit with each cell at least `cutoff` wide, within the

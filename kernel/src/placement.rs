@@ -61,7 +61,9 @@ const FIRE_F_ALPHA: f64 = 0.99;
 
 impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
     /// Random, non-overlapping (to the tolerance) state at rest, deterministic from `seed`.
-    /// L particles are numbered 0..N_L, S particles after them.
+    /// In 2D the particles are then numbered in the order of a row-major scan of the box
+    /// (rows of cells about one L diameter high, ascending y, then ascending x), so that
+    /// neighbours in space are near in memory; in 1D L particles come first.
     ///
     /// A density the relaxation cannot bring under the tolerance is
     /// [`Error::PlacementFailed`]; the system is then left empty, never overlapping.
@@ -102,6 +104,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             Ok(report) => {
                 for v in self.vel[..self.len].iter_mut() {
                     *v = [0.0; D];
+                }
+                if D == 2 {
+                    let side = libm::floor(params.box_size / self.max_reach) as usize;
+                    self.nbr.number_spatially(
+                        &mut self.pos[..self.len],
+                        &mut self.species[..self.len],
+                        side,
+                    );
                 }
                 self.start()?;
                 Ok(report)
@@ -329,7 +339,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 }
                 let sj = self.species[j] as usize;
                 let law = &laws[si][sj];
-                let push = match contact_force(dr, [0.0; D], law, 1.0) {
+                let push = match contact_force(dr, || [0.0; D], law, 1.0) {
                     Contact::Apart => continue,
                     Contact::Force(f, overlap) => {
                         max_overlap = libm::fmax(max_overlap, overlap);

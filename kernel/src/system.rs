@@ -1,9 +1,9 @@
 //! The system: fixed-capacity state and the integrator (MODEL.md section 6).
 
-use crate::contact::{contact_force, Contact, PairLaw};
+use crate::contact::{contact_force_at, squared_length, Contact, PairLaw};
 use crate::error::{Error, Field};
 use crate::hash::Fnv1a;
-use crate::neighbours::Neighbours;
+use crate::neighbours::{Neighbours, OWNER_BITS, OWNER_MASK};
 use crate::params::{Counts, Params, Species, LARGE, SMALL};
 use crate::torus::Torus;
 use crate::tray::tray_velocity;
@@ -41,12 +41,13 @@ pub struct ExplicitState<'a, const D: usize> {
 /// up to `N` particles and a cell grid of up to `G` cells.
 ///
 /// # Memory
-/// `size_of::<System<D, N, G, P>>()` is `(32 D + 9) N + 4 G + 4 P` bytes plus about 400
+/// `size_of::<System<D, N, G, P>>()` is `(32 D + 9) N + 4 G + 8 P` bytes plus about 400
 /// bytes of parameters and counters (checked by a unit test). Per particle of capacity:
 /// coordinates, velocity, carried force and neighbour reference (8 D B each), species
-/// (1 B), cell link and row end (4 B each); per cell 4 B; per listed pair 4 B. In 2D with
-/// `G = N` and `P = 8 N` (the paper's densest grid point lists about 3 pairs per
-/// particle) that is 109 B per particle.
+/// (1 B), cell link and row end (4 B each); per cell 4 B; per listed pair 8 B (partner and
+/// owner). In 2D with `G = N` and `P = 6 N` (the paper's densest grid point lists about
+/// 3 pairs per particle; a list that would overflow falls back to an exact one) that is
+/// 125 B per particle.
 ///
 /// # Validity when zeroed
 /// All fields are integers, floats and bools, and an all-zero `System` is a valid empty,
@@ -357,51 +358,73 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
 
     /// One velocity-Verlet step: half kick, drift, forces at (r_{n+1}, v_{n+1/2}, t_{n+1}),
     /// half kick.
+    ///
+    /// The loops carry no early exits (so they stay branch-free); a failure is flagged and
+    /// the offending particle found afterwards.
     fn advance(&mut self) -> Result<(), Error> {
         let n = self.len;
         let dt = self.params.dt;
+        let per_cm = self.torus.per_cm;
+        let max_move = self.max_move as u64;
+        let h = self.half_dt_over_mass;
         let mut lo = [i64::MAX; D];
         let mut hi = [i64::MIN; D];
-        for i in 0..n {
-            let h = self.half_dt_over_mass[self.species[i] as usize];
+        let mut runaway = false;
+        let particles = self.vel[..n]
+            .iter_mut()
+            .zip(&self.force[..n])
+            .zip(self.pos[..n].iter_mut())
+            .zip(&self.species[..n])
+            .zip(&self.nbr.reference[..n]);
+        for ((((v, f), q), &s), r) in particles {
+            let h = h[(s & 1) as usize];
             for a in 0..D {
-                let v = self.vel[i][a] + h * self.force[i][a];
-                self.vel[i][a] = v;
-                // A longer move could carry a pair through each other between two steps.
-                let q = match self.torus.units(dt * v) {
-                    Some(q) if q.unsigned_abs() <= self.max_move as u64 => q,
-                    _ => {
-                        return Err(Error::RunawayStep {
-                            step: self.step + 1,
-                            particle: i,
-                        })
-                    }
-                };
-                self.pos[i][a] = Torus::shift(self.pos[i][a], q);
+                let va = v[a] + h * f[a];
+                v[a] = va;
+                let (units, too_far) = drift_units(dt * va * per_cm, max_move);
+                runaway |= too_far;
+                q[a] = Torus::shift(q[a], units);
+                let off = Torus::offset(q[a], r[a]);
+                lo[a] = lo[a].min(off);
+                hi[a] = hi[a].max(off);
             }
-            let off = self.nbr.moved(i, &self.pos[i]);
-            for a in 0..D {
-                lo[a] = lo[a].min(off[a]);
-                hi[a] = hi[a].max(off[a]);
-            }
+        }
+        if runaway {
+            // A longer move could carry a pair through each other between two steps.
+            let particle = (0..n)
+                .find(|&i| (0..D).any(|a| drift_units(dt * self.vel[i][a] * per_cm, max_move).1))
+                .unwrap_or(0);
+            return Err(Error::RunawayStep {
+                step: self.step + 1,
+                particle,
+            });
         }
         self.step += 1;
         if n > 0 && !self.nbr.covers(lo, hi, self.torus.unit) {
             self.rebuild()?;
         }
         self.compute_forces()?;
-        for i in 0..n {
-            let h = self.half_dt_over_mass[self.species[i] as usize];
+        let mut finite = true;
+        for ((v, f), &s) in self.vel[..n]
+            .iter_mut()
+            .zip(&self.force[..n])
+            .zip(&self.species[..n])
+        {
+            let h = h[(s & 1) as usize];
             for a in 0..D {
-                let v = self.vel[i][a] + h * self.force[i][a];
-                if !v.is_finite() {
-                    return Err(Error::NonFinite {
-                        step: self.step,
-                        particle: i,
-                    });
-                }
-                self.vel[i][a] = v;
+                let va = v[a] + h * f[a];
+                v[a] = va;
+                finite &= va.is_finite();
             }
+        }
+        if !finite {
+            let particle = (0..n)
+                .find(|&i| !self.vel[i].iter().all(|v| v.is_finite()))
+                .unwrap_or(0);
+            return Err(Error::NonFinite {
+                step: self.step,
+                particle,
+            });
         }
         Ok(())
     }
@@ -411,38 +434,59 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let n = self.len;
         let p = &self.params;
         let stiffness = p.stiffness;
+        let unit = self.torus.unit;
         let mut tray = [0.0; D];
         tray[0] = tray_velocity(p.amplitude, p.frequency, p.dt, self.step);
-        for f in self.force[..n].iter_mut() {
-            *f = [0.0; D];
-        }
+        let mu = [p.species[0].tray_friction, p.species[1].tray_friction];
+        let (pos, vel, species) = (&self.pos[..n], &self.vel[..n], &self.species[..n]);
+        let force = &mut self.force[..n];
+        let [[ll, ls], [sl, ss]] = self.laws;
+        let laws_flat = [ll, ls, sl, ss];
+        let pairs = self.nbr.pair_count(n);
+        let (owners, partners) = (&self.nbr.owners[..pairs], &self.nbr.partners[..pairs]);
+        force.fill([0.0; D]);
         let mut contacts = 0u64;
         let mut deepest = 0.0f64;
-        for i in 0..n {
-            let si = self.species[i] as usize;
-            let qi = self.pos[i];
-            let vi = self.vel[i];
-            // Holds the contributions of partners k < i already (ascending k).
-            let mut fi = self.force[i];
-            for &j in self.nbr.row(i) {
-                let j = j as usize;
-                let sj = self.species[j] as usize;
+        // The listed pairs in order (rows ascending, partners ascending), in chunks: first
+        // the touching pairs of a chunk are picked without branching on the (random) contact
+        // test, then their forces are added to i and subtracted from j. So particle i sums
+        // its partners in ascending index, the order the whole kernel is defined by.
+        let mut touching = [(0u32, [0.0; D], 0.0); CHUNK];
+        for (owner_chunk, partner_chunk) in owners.chunks(CHUNK).zip(partners.chunks(CHUNK)) {
+            let mut m = 0;
+            for (k, (&owner, &j)) in owner_chunk.iter().zip(partner_chunk).enumerate() {
+                let (i, j) = ((owner & OWNER_MASK) as usize, j as usize);
+                let law = &laws_flat[(owner >> OWNER_BITS) as usize];
                 let mut dr = [0.0; D];
-                let mut dv = [0.0; D];
                 for a in 0..D {
-                    dr[a] = self.torus.displacement(qi[a], self.pos[j][a]);
-                    dv[a] = vi[a] - self.vel[j][a];
+                    dr[a] = Torus::offset(pos[i][a], pos[j][a]) as f64 * unit;
                 }
-                match contact_force(dr, dv, &self.laws[si][sj], stiffness) {
+                let d_sq = squared_length(dr);
+                touching[m] = (k as u32, dr, d_sq);
+                m += (d_sq <= law.reach_sq) as usize;
+            }
+            for &(k, dr, d_sq) in &touching[..m] {
+                let owner = owner_chunk[k as usize];
+                let (i, j) = (
+                    (owner & OWNER_MASK) as usize,
+                    partner_chunk[k as usize] as usize,
+                );
+                let law = &laws_flat[(owner >> OWNER_BITS) as usize];
+                let relative_velocity = || {
+                    let mut dv = [0.0; D];
+                    for a in 0..D {
+                        dv[a] = vel[i][a] - vel[j][a];
+                    }
+                    dv
+                };
+                match contact_force_at(dr, d_sq, relative_velocity, law, stiffness) {
                     Contact::Apart => {}
                     Contact::Force(f, overlap) => {
                         contacts += 1;
-                        if overlap > deepest {
-                            deepest = overlap;
-                        }
+                        deepest = if overlap > deepest { overlap } else { deepest };
                         for a in 0..D {
-                            fi[a] += f[a];
-                            self.force[j][a] -= f[a];
+                            force[i][a] += f[a];
+                            force[j][a] -= f[a];
                         }
                     }
                     Contact::TooDeep(overlap) => {
@@ -451,17 +495,18 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                             i,
                             j,
                             overlap,
-                            limit: self.laws[si][sj].max_overlap,
+                            limit: law.max_overlap,
                         })
                     }
                 }
             }
-            // Tray friction, Eq. 2: -mu_i (v_i - v_tray).
-            let mu = p.species[si].tray_friction;
+        }
+        // Tray friction, Eq. 2: -mu_i (v_i - v_tray), after all contacts.
+        for ((f, v), &s) in force.iter_mut().zip(vel).zip(species) {
+            let mu = mu[(s & 1) as usize];
             for a in 0..D {
-                fi[a] -= mu * (vi[a] - tray[a]);
+                f[a] -= mu * (v[a] - tray[a]);
             }
-            self.force[i] = fi;
         }
         self.counters.contacts = contacts;
         self.counters.deepest_overlap = deepest;
@@ -704,6 +749,17 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::
     }
 }
 
+/// The fixed-point move for a displacement of `x` units, rounded to nearest (ties away from
+/// zero), and whether it is longer than `max_move` (or not finite).
+#[inline(always)]
+fn drift_units(x: f64, max_move: u64) -> (i64, bool) {
+    let units = crate::torus::round_half_away(x);
+    (
+        units,
+        !(libm::fabs(x) <= crate::torus::MAX_STEP) | (units.unsigned_abs() > max_move),
+    )
+}
+
 /// The parameters as the canonical sequence of 14 numbers used by the hash and snapshots.
 pub(crate) fn params_words(p: &Params) -> [f64; 14] {
     let [l, s] = p.species;
@@ -724,6 +780,9 @@ pub(crate) fn params_words(p: &Params) -> [f64; 14] {
         p.restitution[1][1],
     ]
 }
+
+/// Pairs handled per batch in the force loop.
+const CHUNK: usize = 64;
 
 /// Default overlap limit, as a fraction of the pair's contact distance. The paper's soft
 /// contacts (k = 1e4) overlap deeply: measured maxima over the first 20-30 s, as fractions
@@ -758,7 +817,7 @@ mod tests {
     fn memory_per_particle_is_as_documented() {
         fn check<const D: usize, const N: usize, const G: usize, const P: usize>() {
             let size = core::mem::size_of::<System<D, N, G, P>>();
-            let arrays = (32 * D + 9) * N + 4 * G + 4 * P;
+            let arrays = (32 * D + 9) * N + 4 * G + 8 * P;
             assert!(
                 size >= arrays && size <= arrays + 512,
                 "D = {D}: {size} vs {arrays}"

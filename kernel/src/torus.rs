@@ -101,8 +101,10 @@ impl Torus {
 pub fn round_half_away(x: f64) -> i64 {
     let t = x as i64;
     let frac = x - t as f64;
-    // Branch-free: the fraction is as likely above a half as below.
-    t + (frac >= 0.5) as i64 - (frac <= -0.5) as i64
+    // Branch-free: the fraction is as likely above a half as below. Wrapping, so that a
+    // saturated (runaway) value cannot overflow; callers check the range.
+    t.wrapping_add((frac >= 0.5) as i64)
+        .wrapping_sub((frac <= -0.5) as i64)
 }
 
 #[cfg(test)]

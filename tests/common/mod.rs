@@ -4,11 +4,11 @@
 use shaketray_kernel::{Params, PlacementOptions, System};
 
 /// Capacity for the paper's whole grid (up to ~6,600 particles at W = 40).
-pub type Paper2D = System<2, 8192, 8192, 65536>;
+pub type Paper2D = System<2, 8192, 8192, 49152>;
 /// A small 2D system for property tests.
-pub type Small2D = System<2, 512, 1024, 4096>;
+pub type Small2D = System<2, 512, 1024, 3072>;
 /// The 1D line.
-pub type Line = System<1, 256, 256, 2048>;
+pub type Line = System<1, 256, 256, 1536>;
 
 /// A zeroed system on the heap, without building it on the stack first.
 pub fn boxed<T>() -> Box<T> {
