@@ -370,21 +370,19 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut lo = [i64::MAX; D];
         let mut hi = [i64::MIN; D];
         let mut runaway = false;
-        let particles = self.vel[..n]
-            .iter_mut()
-            .zip(&self.force[..n])
-            .zip(self.pos[..n].iter_mut())
-            .zip(&self.species[..n])
-            .zip(&self.nbr.reference[..n]);
-        for ((((v, f), q), &s), r) in particles {
-            let h = h[(s & 1) as usize];
+        let (vel, force) = (&mut self.vel[..n], &self.force[..n]);
+        let (pos, species) = (&mut self.pos[..n], &self.species[..n]);
+        let reference = &self.nbr.reference[..n];
+        for i in 0..n {
+            let h = h[(species[i] & 1) as usize];
             for a in 0..D {
-                let va = v[a] + h * f[a];
-                v[a] = va;
+                let va = vel[i][a] + h * force[i][a];
+                vel[i][a] = va;
                 let (units, too_far) = drift_units(dt * va * per_cm, max_move);
                 runaway |= too_far;
-                q[a] = Torus::shift(q[a], units);
-                let off = Torus::offset(q[a], r[a]);
+                let q = Torus::shift(pos[i][a], units);
+                pos[i][a] = q;
+                let off = Torus::offset(q, reference[i][a]);
                 lo[a] = lo[a].min(off);
                 hi[a] = hi[a].max(off);
             }
@@ -405,15 +403,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
         self.compute_forces()?;
         let mut finite = true;
-        for ((v, f), &s) in self.vel[..n]
-            .iter_mut()
-            .zip(&self.force[..n])
-            .zip(&self.species[..n])
-        {
-            let h = h[(s & 1) as usize];
+        let (vel, force, species) = (&mut self.vel[..n], &self.force[..n], &self.species[..n]);
+        for i in 0..n {
+            let h = h[(species[i] & 1) as usize];
             for a in 0..D {
-                let va = v[a] + h * f[a];
-                v[a] = va;
+                let va = vel[i][a] + h * force[i][a];
+                vel[i][a] = va;
                 finite &= va.is_finite();
             }
         }
