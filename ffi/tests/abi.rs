@@ -1,0 +1,709 @@
+//! The C ABI called from Rust (through the rlib): results agree bit for bit with the
+//! kernel, bad input gives a status and a message, never a crash.
+
+use core::ffi::{c_char, CStr};
+use core::ptr::{null, null_mut};
+use std::mem::MaybeUninit;
+
+use shaketray::*;
+use shaketray_kernel::{AgglutinationMeter, Counts, Params, PlacementOptions, System};
+
+type St = shaketray_status;
+
+fn golden(key: &str) -> String {
+    let text = include_str!("../../tests/golden/values.txt");
+    text.lines()
+        .filter(|l| !l.trim_start().starts_with('#'))
+        .filter_map(|l| l.split_once('='))
+        .find(|(k, _)| k.trim() == key)
+        .map(|(_, v)| v.trim().to_string())
+        .unwrap_or_else(|| panic!("{key} missing from tests/golden/values.txt"))
+}
+
+fn golden_hex(key: &str) -> u64 {
+    u64::from_str_radix(golden(key).trim_start_matches("0x"), 16).unwrap()
+}
+
+fn defaults(dimension: u32) -> shaketray_params {
+    let mut p = MaybeUninit::uninit();
+    assert_eq!(
+        unsafe { shaketray_params_default(dimension, p.as_mut_ptr()) },
+        St::Ok
+    );
+    unsafe { p.assume_init() }
+}
+
+fn message(sys: *const shaketray_system) -> String {
+    let mut buf = [0 as c_char; 600];
+    let mut needed = 0;
+    let status = unsafe { shaketray_last_error(sys, buf.as_mut_ptr(), buf.len(), &mut needed) };
+    assert_eq!(status, St::Ok);
+    let text = unsafe { CStr::from_ptr(buf.as_ptr()) }
+        .to_str()
+        .unwrap()
+        .to_string();
+    assert_eq!(text.len(), needed);
+    text
+}
+
+/// An owned handle that frees itself.
+struct Sys(*mut shaketray_system);
+
+impl Drop for Sys {
+    fn drop(&mut self) {
+        assert_eq!(unsafe { shaketray_free(self.0) }, St::Ok);
+    }
+}
+
+impl Sys {
+    fn area_fractions(p: &shaketray_params, rho_l: f64, rho_s: f64, seed: u64) -> Sys {
+        let mut sys = null_mut();
+        let status = unsafe { shaketray_new_area_fractions(p, rho_l, rho_s, seed, &mut sys) };
+        assert_eq!(status, St::Ok, "{}", message(null()));
+        Sys(sys)
+    }
+    fn block(p: &shaketray_params, n_l: usize, n_s: usize) -> Sys {
+        let mut sys = null_mut();
+        let status = unsafe { shaketray_new_block(p, n_l, n_s, &mut sys) };
+        assert_eq!(status, St::Ok, "{}", message(null()));
+        Sys(sys)
+    }
+    fn step(&self, n: u64) {
+        let status = unsafe { shaketray_step(self.0, n) };
+        assert_eq!(status, St::Ok, "{}", message(self.0));
+    }
+    fn hash(&self) -> u64 {
+        let mut h = 0;
+        assert_eq!(unsafe { shaketray_state_hash(self.0, &mut h) }, St::Ok);
+        h
+    }
+    fn len(&self) -> usize {
+        let mut n = 0;
+        assert_eq!(unsafe { shaketray_particle_count(self.0, &mut n) }, St::Ok);
+        n
+    }
+    fn positions(&self) -> Vec<f64> {
+        let mut needed = 0;
+        let s = unsafe { shaketray_copy_positions(self.0, null_mut(), 0, &mut needed) };
+        assert_eq!(s, St::Ok);
+        let mut v = vec![0.0; needed];
+        let s = unsafe { shaketray_copy_positions(self.0, v.as_mut_ptr(), v.len(), null_mut()) };
+        assert_eq!(s, St::Ok);
+        v
+    }
+    fn velocities(&self) -> Vec<f64> {
+        let mut v = vec![0.0; self.positions().len()];
+        let s = unsafe { shaketray_copy_velocities(self.0, v.as_mut_ptr(), v.len(), null_mut()) };
+        assert_eq!(s, St::Ok);
+        v
+    }
+    fn species(&self) -> Vec<u8> {
+        let mut v = vec![0; self.len()];
+        let s = unsafe { shaketray_copy_species(self.0, v.as_mut_ptr(), v.len(), null_mut()) };
+        assert_eq!(s, St::Ok);
+        v
+    }
+    fn snapshot(&self) -> Vec<u8> {
+        let mut size = 0;
+        let s = unsafe { shaketray_snapshot_write(self.0, null_mut(), 0, &mut size) };
+        assert_eq!(s, St::Ok);
+        let mut buf = vec![0xa5; size];
+        let s = unsafe { shaketray_snapshot_write(self.0, buf.as_mut_ptr(), size, null_mut()) };
+        assert_eq!(s, St::Ok, "{}", message(self.0));
+        buf
+    }
+    fn restore(&self, buf: &[u8]) -> St {
+        unsafe { shaketray_snapshot_restore(self.0, buf.as_ptr(), buf.len()) }
+    }
+}
+
+type Paper2D = System<2, 8192, 8192, 65536>;
+type Line = System<1, 256, 256, 2048>;
+
+fn zeroed<T>() -> Box<T> {
+    // SAFETY: an all-zero kernel System is a valid empty system (documented on System).
+    unsafe {
+        let layout = std::alloc::Layout::new::<T>();
+        Box::from_raw(std::alloc::alloc_zeroed(layout) as *mut T)
+    }
+}
+
+#[test]
+fn default_case_after_1000_steps_matches_the_golden_hash() {
+    let sys = Sys::area_fractions(&defaults(2), 0.30, 0.25, 1);
+    assert_eq!(sys.len(), 611 + 2037);
+    let placed = sys.hash();
+    sys.step(1000);
+    let hash = sys.hash();
+    println!("hash = {hash:#018x}");
+
+    // Hash, Phi, positions and velocities are the kernel's...
+    let params = Params::paper_2d();
+    let mut kernel = zeroed::<Paper2D>();
+    let counts = params.counts_for_area_fractions(0.30, 0.25).unwrap();
+    kernel
+        .init_random(&params, counts, 1, &PlacementOptions::default())
+        .unwrap();
+    kernel.step(1000).unwrap();
+    let mut phi = 0.0;
+    assert_eq!(
+        unsafe { shaketray_order_parameter(sys.0, 40, &mut phi) },
+        St::Ok
+    );
+    assert_eq!(phi.to_bits(), kernel.order_parameter(40).unwrap().to_bits());
+    let pos = sys.positions();
+    let vel = sys.velocities();
+    for i in [0, 1, 610, 611, 2647] {
+        assert_eq!(pos[2 * i..2 * i + 2], kernel.position(i));
+        assert_eq!(vel[2 * i..2 * i + 2], kernel.velocities()[i]);
+    }
+    assert_eq!(sys.species(), kernel.species_codes());
+    let (mut t, mut n) = (0.0, 0);
+    unsafe {
+        assert_eq!(shaketray_time(sys.0, &mut t), St::Ok);
+        assert_eq!(shaketray_step_count(sys.0, &mut n), St::Ok);
+    }
+    assert_eq!((t, n), (kernel.time(), 1000));
+    let mut c = shaketray_counters::default();
+    assert_eq!(unsafe { shaketray_get_counters(sys.0, &mut c) }, St::Ok);
+    assert_eq!(c.contacts, kernel.counters().contacts);
+    assert_eq!(c.neighbour_builds, kernel.counters().neighbour_builds);
+    assert!(c.placement_iterations > 0);
+    assert_eq!(hash, kernel.state_hash());
+
+    // ... and the golden values.
+    assert_eq!(placed, golden_hex("paper_2d.placed.hash"), "placement");
+    assert_eq!(
+        hash,
+        golden_hex("paper_2d.steps_1000.hash"),
+        "after 1000 steps"
+    );
+}
+
+#[test]
+fn version_statuses_and_struct_sizes() {
+    let v = unsafe { CStr::from_ptr(shaketray_version()) };
+    assert_eq!(v.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
+    for code in 0..=16 {
+        let name = unsafe { CStr::from_ptr(shaketray_status_name(code)) };
+        assert!(name.to_str().unwrap().starts_with("SHAKETRAY_STATUS_"));
+        let text = unsafe { CStr::from_ptr(shaketray_status_message(code)) };
+        assert!(!text.to_bytes().is_empty());
+    }
+    let unknown = unsafe { CStr::from_ptr(shaketray_status_message(-3)) };
+    assert_eq!(unknown.to_str().unwrap(), "unknown status code");
+    assert_eq!(shaketray_params_size(), size_of::<shaketray_params>());
+    assert_eq!(shaketray_counters_size(), size_of::<shaketray_counters>());
+}
+
+#[test]
+fn invalid_params_are_refused_with_the_kernels_message() {
+    let mut p = defaults(2);
+    p.species[1].mass = -2.0;
+    let mut sys = null_mut();
+    let status = unsafe { shaketray_new_area_fractions(&p, 0.3, 0.25, 1, &mut sys) };
+    assert_eq!(status, St::InvalidParams);
+    assert!(sys.is_null());
+    assert_eq!(message(null()), "mass m_S = -2 must be positive");
+    assert_eq!(unsafe { shaketray_params_validate(&p) }, St::InvalidParams);
+
+    let mut p = defaults(2);
+    p.restitution[0][1] = 0.4;
+    assert_eq!(unsafe { shaketray_params_validate(&p) }, St::InvalidParams);
+    assert!(
+        message(null()).contains("not symmetric"),
+        "{}",
+        message(null())
+    );
+
+    let mut p = defaults(2);
+    p.internal_cookie = 0;
+    assert_eq!(unsafe { shaketray_params_validate(&p) }, St::InvalidParams);
+    assert!(message(null()).contains("shaketray_params_default"));
+
+    for bad in [
+        |p: &mut shaketray_params| p.meter_end = 50.0,
+        |p: &mut shaketray_params| p.neighbour_skin = f64::NAN,
+        |p: &mut shaketray_params| p.overlap_limit = 1.0,
+        |p: &mut shaketray_params| p.placement_tolerance = 0.0,
+        |p: &mut shaketray_params| p.dimension = 3,
+        |p: &mut shaketray_params| p.dt = 1.0,
+    ] {
+        let mut p = defaults(2);
+        bad(&mut p);
+        assert_eq!(unsafe { shaketray_params_validate(&p) }, St::InvalidParams);
+    }
+    let mut out = MaybeUninit::uninit();
+    assert_eq!(
+        unsafe { shaketray_params_default(3, out.as_mut_ptr()) },
+        St::InvalidArgument
+    );
+}
+
+#[test]
+fn null_pointers_and_bad_handles_give_statuses() {
+    let p = defaults(2);
+    let mut sys = null_mut();
+    let mut x = 0.0;
+    let mut h = 0u64;
+    unsafe {
+        assert_eq!(shaketray_new(null(), 10, &mut sys), St::NullPointer);
+        assert_eq!(shaketray_new(&p, 10, null_mut()), St::NullPointer);
+        assert_eq!(shaketray_step(null_mut(), 1), St::NullPointer);
+        assert_eq!(message(null()), "sys is NULL");
+        assert_eq!(shaketray_time(null_mut(), &mut x), St::NullPointer);
+        assert_eq!(shaketray_free(null_mut()), St::Ok);
+        assert_eq!(shaketray_params_default(2, null_mut()), St::NullPointer);
+
+        // Memory that is no handle.
+        let mut junk = vec![0u64; 64];
+        let fake = junk.as_mut_ptr() as *mut shaketray_system;
+        assert_eq!(shaketray_state_hash(fake, &mut h), St::BadHandle);
+        assert_eq!(shaketray_free(fake), St::BadHandle);
+        let odd = (junk.as_mut_ptr() as *mut u8).add(1) as *mut shaketray_system;
+        assert_eq!(shaketray_step(odd, 1), St::BadHandle);
+
+        let sys = Sys::area_fractions(&p, 0.05, 0.05, 3);
+        assert_eq!(shaketray_state_hash(sys.0, null_mut()), St::NullPointer);
+        assert_eq!(message(sys.0), "out is NULL");
+        assert_eq!(
+            shaketray_order_parameter(sys.0, 40, null_mut()),
+            St::NullPointer
+        );
+        assert_eq!(
+            shaketray_copy_positions(sys.0, null_mut(), 5, null_mut()),
+            St::NullPointer
+        );
+        assert_eq!(
+            shaketray_snapshot_restore(sys.0, null(), 10),
+            St::NullPointer
+        );
+        let mut n = 0;
+        assert_eq!(
+            shaketray_counts_for_area_fractions(&p, 0.3, 0.25, &mut n, null_mut()),
+            St::NullPointer
+        );
+    }
+}
+
+#[test]
+fn buffers_too_small_are_refused_and_the_size_is_told() {
+    let sys = Sys::area_fractions(&defaults(2), 0.05, 0.05, 3);
+    let n = sys.len();
+    let mut small = vec![7.0; 2 * n - 1];
+    let mut needed = 0;
+    let s =
+        unsafe { shaketray_copy_positions(sys.0, small.as_mut_ptr(), small.len(), &mut needed) };
+    assert_eq!(s, St::BufferTooSmall);
+    assert_eq!(needed, 2 * n);
+    assert!(small.iter().all(|&v| v == 7.0), "nothing is written");
+    assert!(message(sys.0).contains("needed"), "{}", message(sys.0));
+    let mut codes = vec![9u8; n - 1];
+    let s = unsafe { shaketray_copy_species(sys.0, codes.as_mut_ptr(), codes.len(), &mut needed) };
+    assert_eq!((s, needed), (St::BufferTooSmall, n));
+    let mut size = 0;
+    let mut buf = vec![0u8; 10];
+    let s = unsafe { shaketray_snapshot_write(sys.0, buf.as_mut_ptr(), buf.len(), &mut size) };
+    assert_eq!(s, St::BufferTooSmall);
+    assert_eq!(size, 176 + 49 * n);
+
+    // The message buffer itself: cut, NUL-terminated, full length told.
+    let mut tiny = [1 as c_char; 8];
+    let mut full = 0;
+    let s = unsafe { shaketray_last_error(sys.0, tiny.as_mut_ptr(), tiny.len(), &mut full) };
+    assert_eq!(s, St::BufferTooSmall);
+    assert_eq!(tiny[7], 0);
+    assert!(full > 7);
+    let s = unsafe { shaketray_last_error(sys.0, null_mut(), 0, &mut full) };
+    assert_eq!(s, St::Ok);
+}
+
+#[test]
+fn capacity_dimension_and_readiness_are_checked() {
+    let p2 = defaults(2);
+    let p1 = defaults(1);
+    let mut sys = null_mut();
+    let mut x = 0.0;
+    unsafe {
+        assert_eq!(
+            shaketray_new(&p2, SHAKETRAY_MAX_PARTICLES + 1, &mut sys),
+            St::CapacityExceeded
+        );
+        assert!(message(null()).contains("262144"), "{}", message(null()));
+        let (mut size, mut align) = (0, 0);
+        assert_eq!(
+            shaketray_system_size(2, usize::MAX, &mut size, &mut align),
+            St::CapacityExceeded
+        );
+        assert_eq!(
+            shaketray_new_area_fractions(&p1, 0.3, 0.25, 1, &mut sys),
+            St::WrongDimension
+        );
+
+        let empty = {
+            assert_eq!(shaketray_new(&p2, 100, &mut sys), St::Ok);
+            Sys(sys)
+        };
+        let mut cap = 0;
+        assert_eq!(shaketray_capacity(empty.0, &mut cap), St::Ok);
+        assert_eq!(cap, 8192);
+        assert_eq!(shaketray_step(empty.0, 1), St::NotReady);
+        assert_eq!(
+            shaketray_snapshot_write(empty.0, null_mut(), 0, null_mut()),
+            St::Ok
+        );
+        let mut buf = vec![0u8; 176];
+        assert_eq!(
+            shaketray_snapshot_write(empty.0, buf.as_mut_ptr(), buf.len(), null_mut()),
+            St::NotReady
+        );
+        assert_eq!(
+            shaketray_set_random(empty.0, 5000, 5000, 1),
+            St::CapacityExceeded
+        );
+        assert_eq!(shaketray_set_block(empty.0, 2, 2), St::WrongDimension);
+        assert_eq!(shaketray_large_spacing(empty.0, &mut x), St::WrongDimension);
+        assert_eq!(shaketray_msd(empty.0, &mut x), St::WrongDimension);
+        assert_eq!(
+            shaketray_set_area_fractions(empty.0, 0.3, 0.95, 1),
+            St::InvalidArgument
+        );
+        assert_eq!(shaketray_set_area_fractions(empty.0, 0.02, 0.02, 1), St::Ok);
+        assert_eq!(
+            shaketray_order_parameter(empty.0, 0, &mut x),
+            St::InvalidArgument
+        );
+        assert_eq!(
+            shaketray_order_parameter(empty.0, 65, &mut x),
+            St::CapacityExceeded
+        );
+        assert_eq!(shaketray_order_parameter(empty.0, 64, &mut x), St::Ok);
+
+        let line = Sys::block(&p1, 8, 16);
+        assert_eq!(
+            shaketray_order_parameter(line.0, 40, &mut x),
+            St::WrongDimension
+        );
+        assert_eq!(
+            shaketray_set_block(line.0, 30, 0),
+            St::PlacementFailed,
+            "30 cm of L on a 20 cm line"
+        );
+        assert_eq!(shaketray_step(line.0, 1), St::NotReady);
+        assert_eq!(shaketray_mean_large_spacing(line.0, &mut x), St::NotReady);
+    }
+}
+
+#[test]
+fn explicit_states_are_validated_and_round_trip() {
+    let p = defaults(2);
+    let species = [0u8, 1, 1];
+    let pos = [1.0, 1.0, 5.0, 5.0, -3.0, 41.5];
+    let vel = [0.5, 0.0, 0.0, -0.5, 1.0, 1.0];
+    let mut sys = null_mut();
+    unsafe {
+        let status = shaketray_new_explicit(
+            &p,
+            3,
+            species.as_ptr(),
+            pos.as_ptr(),
+            vel.as_ptr(),
+            42,
+            &mut sys,
+        );
+        assert_eq!(status, St::Ok, "{}", message(null()));
+        let sys = Sys(sys);
+        let mut n = 0;
+        shaketray_step_count(sys.0, &mut n);
+        assert_eq!(n, 42);
+        let x = sys.positions();
+        assert_eq!(&x[..4], &pos[..4]);
+        assert!(
+            (x[4] - 37.0).abs() < 1e-12 && (x[5] - 1.5).abs() < 1e-12,
+            "wrapped: {x:?}"
+        );
+        assert_eq!(sys.velocities(), vel);
+        assert_eq!(sys.species(), species);
+
+        let bad_species = [0u8, 2, 1];
+        let s = shaketray_set_explicit(
+            sys.0,
+            3,
+            bad_species.as_ptr(),
+            pos.as_ptr(),
+            vel.as_ptr(),
+            0,
+        );
+        assert_eq!(s, St::InvalidArgument);
+        assert!(
+            message(sys.0).contains("species[1] = 2"),
+            "{}",
+            message(sys.0)
+        );
+        assert_eq!(
+            sys.len(),
+            3,
+            "an argument refused before loading changes nothing"
+        );
+        let nan = [1.0, 1.0, f64::NAN, 5.0, 3.0, 3.0];
+        let s = shaketray_set_explicit(sys.0, 3, species.as_ptr(), nan.as_ptr(), vel.as_ptr(), 0);
+        assert_eq!(s, St::InvalidArgument);
+        let s = shaketray_set_explicit(sys.0, 3, species.as_ptr(), null(), vel.as_ptr(), 0);
+        assert_eq!(s, St::NullPointer);
+        let s =
+            shaketray_set_explicit(sys.0, 9000, species.as_ptr(), pos.as_ptr(), vel.as_ptr(), 0);
+        assert_eq!(s, St::CapacityExceeded);
+        let s = shaketray_set_explicit(sys.0, 0, null(), null(), null(), 0);
+        assert_eq!(s, St::Ok);
+        sys.step(3);
+    }
+}
+
+#[test]
+fn snapshots_continue_bit_identically_and_bad_ones_change_nothing() {
+    let p = defaults(2);
+    let straight = Sys::area_fractions(&p, 0.05, 0.05, 5);
+    let split = Sys::area_fractions(&p, 0.05, 0.05, 5);
+    split.step(150);
+    let snap = split.snapshot();
+    let restored = Sys::area_fractions(&p, 0.05, 0.05, 6);
+    let before = restored.hash();
+
+    let mut flipped = snap.clone();
+    flipped[200] ^= 1;
+    let mut wrong_magic = snap.clone();
+    wrong_magic[0] = b'X';
+    let mut wrong_version = snap.clone();
+    wrong_version[8] = 9;
+    assert_eq!(
+        restored.restore(&snap[..snap.len() - 1]),
+        St::SnapshotTruncated
+    );
+    assert_eq!(restored.restore(&snap[..4]), St::SnapshotTruncated);
+    assert_eq!(restored.restore(&[]), St::SnapshotTruncated);
+    assert_eq!(restored.restore(&flipped), St::SnapshotCorrupt);
+    assert!(message(restored.0).contains("checksum"));
+    assert_eq!(restored.restore(&wrong_magic), St::SnapshotCorrupt);
+    assert_eq!(restored.restore(&wrong_version), St::SnapshotIncompatible);
+    let line = Sys::block(&defaults(1), 8, 16);
+    assert_eq!(restored.restore(&line.snapshot()), St::SnapshotIncompatible);
+    assert_eq!(line.restore(&snap), St::SnapshotIncompatible);
+    assert_eq!(restored.hash(), before, "refused snapshots change nothing");
+
+    assert_eq!(restored.restore(&snap), St::Ok);
+    assert_eq!(restored.hash(), split.hash());
+    restored.step(150);
+    straight.step(300);
+    assert_eq!(restored.hash(), straight.hash());
+
+    // The kernel reads the ABI's snapshots.
+    let mut kernel = zeroed::<Paper2D>();
+    kernel.restore_snapshot(&snap).unwrap();
+    assert_eq!(kernel.state_hash(), split.hash());
+}
+
+#[test]
+fn the_1d_meter_matches_the_kernels_and_restarts_on_restore() {
+    let mut p = defaults(1);
+    p.meter_start = 0.02;
+    p.meter_end = 0.05;
+    let sys = Sys::block(&p, 8, 16);
+    let mut x = 0.0;
+    let mut samples = 0;
+    unsafe {
+        assert_eq!(shaketray_mean_large_spacing(sys.0, &mut x), St::NoValue);
+        assert!(
+            message(sys.0).contains("has not started"),
+            "{}",
+            message(sys.0)
+        );
+        sys.step(600);
+        assert_eq!(shaketray_meter_samples(sys.0, &mut samples), St::Ok);
+        assert_eq!(samples, 301, "steps 200..=500");
+    }
+
+    let params = Params::paper_1d();
+    let mut kernel = zeroed::<Line>();
+    kernel
+        .init_block(
+            &params,
+            Counts {
+                large: 8,
+                small: 16,
+            },
+        )
+        .unwrap();
+    let mut meter = AgglutinationMeter::<16>::new(0.02, 0.05, params.dt).unwrap();
+    for _ in 0..600 {
+        kernel.step(1).unwrap();
+        meter.sample(&kernel).unwrap();
+    }
+    assert_eq!(sys.hash(), kernel.state_hash());
+    let (mut mean, mut msd) = (0.0, 0.0);
+    unsafe {
+        assert_eq!(shaketray_mean_large_spacing(sys.0, &mut mean), St::Ok);
+        assert_eq!(shaketray_msd(sys.0, &mut msd), St::Ok);
+        assert_eq!(shaketray_large_spacing(sys.0, &mut x), St::Ok);
+    }
+    assert_eq!(mean.to_bits(), meter.mean_spacing().unwrap().to_bits());
+    assert_eq!(msd.to_bits(), meter.msd().unwrap().to_bits());
+    assert_eq!(x.to_bits(), kernel.large_spacing().unwrap().to_bits());
+
+    // A snapshot taken before tau restores the meter exactly (it is still empty then).
+    let early = Sys::block(&p, 8, 16);
+    early.step(150);
+    let snap = early.snapshot();
+    let resumed = Sys::block(&p, 8, 16);
+    assert_eq!(resumed.restore(&snap), St::Ok);
+    resumed.step(450);
+    let (mut mean2, mut msd2) = (0.0, 0.0);
+    unsafe {
+        shaketray_mean_large_spacing(resumed.0, &mut mean2);
+        shaketray_msd(resumed.0, &mut msd2);
+        shaketray_meter_samples(resumed.0, &mut samples);
+    }
+    assert_eq!(
+        (mean2.to_bits(), msd2.to_bits(), samples),
+        (mean.to_bits(), msd.to_bits(), 301)
+    );
+
+    // Too few L particles: the meter cannot run, stepping still works.
+    let lone = Sys::block(&p, 1, 16);
+    lone.step(300);
+    unsafe {
+        assert_eq!(shaketray_mean_large_spacing(lone.0, &mut x), St::NoValue);
+        assert_eq!(shaketray_large_spacing(lone.0, &mut x), St::NoValue);
+    }
+}
+
+#[test]
+fn distinct_handles_step_on_different_threads_at_once() {
+    let p = defaults(2);
+    let run = move |seed: u64| {
+        let sys = Sys::area_fractions(&p, 0.05, 0.05, seed);
+        sys.step(200);
+        sys.hash()
+    };
+    let alone: Vec<u64> = (1..=4).map(run).collect();
+    let threads: Vec<_> = (1..=4)
+        .map(|s| std::thread::spawn(move || run(s)))
+        .collect();
+    let together: Vec<u64> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+    assert_eq!(alone, together);
+}
+
+#[test]
+fn a_system_in_caller_memory() {
+    let p = defaults(2);
+    let (mut size, mut align) = (0, 0);
+    let mut sys = null_mut();
+    unsafe {
+        assert_eq!(
+            shaketray_system_size(2, 1000, &mut size, &mut align),
+            St::Ok
+        );
+        assert!(size > 800_000 && size < 2_000_000, "{size}");
+        assert!(align <= 8);
+        let mut memory = vec![0xffu64; size / 8 + 2];
+        let base = memory.as_mut_ptr() as *mut core::ffi::c_void;
+        assert_eq!(
+            shaketray_init_in(base, size - 1, &p, 1000, &mut sys),
+            St::BufferTooSmall
+        );
+        let odd = (base as *mut u8).add(4) as *mut core::ffi::c_void;
+        assert_eq!(
+            shaketray_init_in(odd, size, &p, 1000, &mut sys),
+            St::InvalidArgument
+        );
+        assert!(sys.is_null());
+        assert_eq!(shaketray_init_in(base, size, &p, 1000, &mut sys), St::Ok);
+        assert_eq!(sys as *mut core::ffi::c_void, base);
+        assert_eq!(shaketray_set_area_fractions(sys, 0.05, 0.05, 5), St::Ok);
+        assert_eq!(shaketray_step(sys, 50), St::Ok);
+        let reference = Sys::area_fractions(&p, 0.05, 0.05, 5);
+        reference.step(50);
+        let mut h = 0;
+        assert_eq!(shaketray_state_hash(sys, &mut h), St::Ok);
+        assert_eq!(h, reference.hash());
+        assert_eq!(shaketray_free(sys), St::Ok);
+        // The freed handle is still in the caller's memory: it is recognised.
+        assert_eq!(shaketray_step(sys, 1), St::BadHandle);
+        assert!(
+            message(null()).contains("shaketray_free"),
+            "{}",
+            message(null())
+        );
+        assert_eq!(shaketray_free(sys), St::BadHandle);
+    }
+}
+
+#[test]
+fn systems_of_262144_particles() {
+    // A 512 x 512 lattice of S particles, 1.2 cm apart, in both dimensions' large tier.
+    let side = 512usize;
+    let n = side * side;
+    let spacing = 1.2;
+    let mut p = defaults(2);
+    p.box_size = side as f64 * spacing;
+    let species = vec![1u8; n];
+    let mut pos = Vec::with_capacity(2 * n);
+    for i in 0..side {
+        for j in 0..side {
+            pos.push((i as f64 + 0.5) * spacing);
+            pos.push((j as f64 + 0.5) * spacing);
+        }
+    }
+    let vel: Vec<f64> = (0..2 * n)
+        .map(|k| if k % 2 == 0 { 1.0 } else { 0.0 })
+        .collect();
+    let mut sys = null_mut();
+    unsafe {
+        let s = shaketray_new_explicit(
+            &p,
+            n,
+            species.as_ptr(),
+            pos.as_ptr(),
+            vel.as_ptr(),
+            0,
+            &mut sys,
+        );
+        assert_eq!(s, St::Ok, "{}", message(null()));
+        let sys = Sys(sys);
+        assert_eq!(sys.len(), n);
+        sys.step(2);
+        let mut cap = 0;
+        shaketray_capacity(sys.0, &mut cap);
+        assert_eq!(cap, SHAKETRAY_MAX_PARTICLES);
+        let s = shaketray_set_explicit(
+            sys.0,
+            n + 1,
+            species.as_ptr(),
+            pos.as_ptr(),
+            vel.as_ptr(),
+            0,
+        );
+        assert_eq!(s, St::CapacityExceeded);
+    }
+
+    let mut p = defaults(1);
+    p.box_size = n as f64 * spacing;
+    let line: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * spacing).collect();
+    let still = vec![0.0; n];
+    let mut sys = null_mut();
+    unsafe {
+        let s = shaketray_new_explicit(
+            &p,
+            n,
+            species.as_ptr(),
+            line.as_ptr(),
+            still.as_ptr(),
+            0,
+            &mut sys,
+        );
+        assert_eq!(s, St::Ok, "{}", message(null()));
+        let sys = Sys(sys);
+        sys.step(2);
+        let mut x = 0.0;
+        assert_eq!(shaketray_mean_large_spacing(sys.0, &mut x), St::NoValue);
+    }
+}
