@@ -138,7 +138,8 @@ impl Figure {
             Figure::Series(s) if s.snapshots[0].1.dimension == 1 => {
                 (900, 440 + 200 * s.snapshots.len() as u32)
             }
-            Figure::Series(s) => (260 * s.snapshots.len().max(3) as u32, 740),
+            // The curve, then square panels 260 px wide with their title and footer.
+            Figure::Series(s) => (260 * s.snapshots.len().max(3) as u32, 330 + 232 + 104),
         }
     }
 
@@ -328,8 +329,8 @@ fn draw_snapshot<DB: DrawingBackend>(
     }
     area.draw_text(
         "oscillation",
-        &font(14.0).pos(Pos::new(HPos::Left, VPos::Center)),
-        (ax1 + 8, fy),
+        &font(14.0).pos(Pos::new(HPos::Left, VPos::Top)),
+        (ax0, fy + 8),
     )
     .map_err(plot_err)?;
     let bar_cm = scale_bar_length(s.w);
@@ -553,7 +554,7 @@ fn draw_series<DB: DrawingBackend>(
         let top_h = if s.snapshots[0].1.dimension == 1 {
             440
         } else {
-            h * 45 / 100
+            330.min(h / 2)
         };
         let (t, b) = area.split_vertically(top_h);
         (t, Some(b))

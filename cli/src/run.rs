@@ -23,52 +23,52 @@ pub struct ModelArgs {
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub dim: Option<u8>,
     /// Box side (2D) or line length (1D) W, cm [default: 40 in 2D, 20 in 1D]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub w: Option<f64>,
     /// Time step dt, s [default: 1e-4]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Elastic constant k, dyn/cm [default: 1e4]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub k: Option<f64>,
     /// Tray amplitude A, cm [default: 10]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub amplitude: Option<f64>,
     /// Tray frequency nu, Hz [default: 2]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub frequency: Option<f64>,
     /// Mass of an L particle m_L, g [default: 1]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub m_l: Option<f64>,
     /// Mass of an S particle m_S, g [default: 0.025]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub m_s: Option<f64>,
     /// Diameter D_L, cm [default: 1]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub d_l: Option<f64>,
     /// Diameter D_S, cm [default: 0.5]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub d_s: Option<f64>,
     /// Tray friction mu_L, g/s [default: 1]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub mu_l: Option<f64>,
     /// Tray friction mu_S, g/s [default: 1]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub mu_s: Option<f64>,
     /// Restitution e_LL [default: 0.2]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub e_ll: Option<f64>,
     /// Restitution e_LS = e_SL [default: 0.5]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub e_ls: Option<f64>,
     /// Restitution e_SS [default: 0.9]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub e_ss: Option<f64>,
     /// Area fraction of L, 2D [default: 0.30]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rho_l: Option<f64>,
     /// Area fraction of S, 2D [default: 0.25]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rho_s: Option<f64>,
     /// Number of L particles (overrides --rho-l) [1D default: 6]
     #[arg(long)]
@@ -81,17 +81,17 @@ pub struct ModelArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Run length T, s [default: 200]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub t_end: Option<f64>,
     /// Sampling interval of Phi (2D) or of the L span (1D), s [default: 0.05]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub sample_every: Option<f64>,
     /// Phi_av averages the samples of the last this many seconds [default: 20 periods]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub average_over: Option<f64>,
     /// Start tau of the 1D window [tau, T] of x_ave^L and the MSD, s [default: 100, or T/2
     /// when T < 100 s]
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub tau: Option<f64>,
     /// Cells per side M of the Phi grid [default: 40]
     #[arg(long)]
@@ -499,7 +499,8 @@ pub fn execute(
     quiet: bool,
 ) -> Result<RunSummary, Failure> {
     setup.check()?;
-    setup.params()?;
+    let params = setup.params()?;
+    setup.counts(&params)?;
     create_dir(dir)?;
     let series_name = if setup.dimension == 2 {
         "phi.csv"
