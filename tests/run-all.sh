@@ -25,4 +25,7 @@ cargo test --workspace
 step "Rust tests, release profile"
 cargo test --workspace --release
 
+step "determinism: bare metal, aarch64 under qemu, target-cpu=native"
+bash tests/determinism.sh
+
 step "all tests passed"
