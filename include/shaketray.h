@@ -528,8 +528,10 @@ shaketray_status shaketray_free(struct shaketray_system *sys);
 /**
  * Replace the state by the random state of area fractions (rho_L, rho_S) from `seed`
  * (2D only): uniform random positions relaxed until no pair overlaps by more than
- * `placement_tolerance` of its smaller diameter, at rest, step 0. L particles are
- * numbered first. On failure the system may be left empty (not ready): set a state again.
+ * `placement_tolerance` of its smaller diameter, at rest, step 0. The particles are
+ * numbered in a row-major scan of the box, neighbours near in memory (read their species
+ * with `shaketray_copy_species`). On failure the system may be left empty (not ready):
+ * set a state again.
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
@@ -543,8 +545,8 @@ shaketray_status shaketray_set_area_fractions(struct shaketray_system *sys,
 
 /**
  * Replace the state by a random state of `n_large` L and `n_small` S particles from
- * `seed` (1D or 2D; as `shaketray_set_area_fractions`). On failure the system may be
- * left empty.
+ * `seed` (1D or 2D; as `shaketray_set_area_fractions`; in 1D the L particles come
+ * first). On failure the system may be left empty.
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` or

@@ -1092,8 +1092,10 @@ pub unsafe extern "C" fn shaketray_free(sys: *mut shaketray_system) -> shaketray
 
 /// Replace the state by the random state of area fractions (rho_L, rho_S) from `seed`
 /// (2D only): uniform random positions relaxed until no pair overlaps by more than
-/// `placement_tolerance` of its smaller diameter, at rest, step 0. L particles are
-/// numbered first. On failure the system may be left empty (not ready): set a state again.
+/// `placement_tolerance` of its smaller diameter, at rest, step 0. The particles are
+/// numbered in a row-major scan of the box, neighbours near in memory (read their species
+/// with `shaketray_copy_species`). On failure the system may be left empty (not ready):
+/// set a state again.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
@@ -1113,8 +1115,8 @@ pub unsafe extern "C" fn shaketray_set_area_fractions(
 }
 
 /// Replace the state by a random state of `n_large` L and `n_small` S particles from
-/// `seed` (1D or 2D; as `shaketray_set_area_fractions`). On failure the system may be
-/// left empty.
+/// `seed` (1D or 2D; as `shaketray_set_area_fractions`; in 1D the L particles come
+/// first). On failure the system may be left empty.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` or
