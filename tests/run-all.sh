@@ -28,4 +28,7 @@ cargo test --workspace --release
 step "determinism: bare metal, aarch64 under qemu, target-cpu=native"
 bash tests/determinism.sh
 
+step "C ABI: header as C99/C++11, C (static, dynamic), C++, Python; valgrind; one hash"
+bash ffi/tests/callers.sh
+
 step "all tests passed"

@@ -1,0 +1,557 @@
+"""shaketray from Python: a ctypes binding of the C ABI (include/shaketray.h).
+
+    from shaketray import Simulation
+
+    sim = Simulation(area_fractions=(0.30, 0.25), seed=1)   # the paper's default case
+    sim.step(1000)
+    print(sim.time, sim.order_parameter(40), hex(sim.state_hash))
+    x = sim.positions          # numpy array (N, 2), cm
+    v = sim.velocities         # numpy array (N, 2), cm/s
+
+Every failure raises ShaketrayError carrying the library's status and detailed message.
+
+The shared library (libshaketray.so) is looked for, in order: the path in the environment
+variable SHAKETRAY_LIB (a file, or a folder holding it); next to this module; in the cargo
+target folder ($CARGO_TARGET_DIR, else ../target beside this folder), release before debug.
+Build it with `cargo build --release -p shaketray-ffi`.
+
+Threads: ctypes releases the GIL during each call, so distinct Simulation objects may step
+on different threads at once; one Simulation must not be used by two threads at once.
+"""
+
+import ctypes
+import os
+import struct
+import sys
+from ctypes import (
+    POINTER,
+    Structure,
+    byref,
+    c_bool,
+    c_char,
+    c_char_p,
+    c_double,
+    c_int32,
+    c_size_t,
+    c_uint8,
+    c_uint32,
+    c_uint64,
+    c_void_p,
+)
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "Simulation",
+    "ShaketrayError",
+    "Params",
+    "SpeciesParams",
+    "default_params",
+    "version",
+    "library_path",
+    "LARGE",
+    "SMALL",
+]
+
+#: Species codes.
+LARGE = 0
+SMALL = 1
+
+_STATUS_NAMES = [
+    "OK",
+    "NULL_POINTER",
+    "INVALID_ARGUMENT",
+    "INVALID_PARAMS",
+    "WRONG_DIMENSION",
+    "CAPACITY_EXCEEDED",
+    "BUFFER_TOO_SMALL",
+    "PLACEMENT_FAILED",
+    "NOT_READY",
+    "SIMULATION_FAILED",
+    "NO_VALUE",
+    "SNAPSHOT_TRUNCATED",
+    "SNAPSHOT_CORRUPT",
+    "SNAPSHOT_INCOMPATIBLE",
+    "BAD_HANDLE",
+    "OUT_OF_MEMORY",
+    "PANIC",
+]
+#: Status codes by name, e.g. STATUS["INVALID_PARAMS"] == 3.
+STATUS = {name: code for code, name in enumerate(_STATUS_NAMES)}
+
+
+class ShaketrayError(Exception):
+    """A failed library call. `status` is the code, `status_name` its name (e.g.
+    "SHAKETRAY_STATUS_INVALID_PARAMS"), `detail` the library's detailed message."""
+
+    def __init__(self, status, detail):
+        self.status = status
+        self.status_name = _lib.shaketray_status_name(status).decode()
+        self.detail = detail
+        super().__init__(f"{self.status_name}: {detail}")
+
+
+class SpeciesParams(Structure):
+    """Properties of one species: mass (g), diameter (cm), tray_friction (g/s)."""
+
+    _fields_ = [("mass", c_double), ("diameter", c_double), ("tray_friction", c_double)]
+
+
+class Params(Structure):
+    """shaketray_params (see include/shaketray.h for every field's meaning and unit).
+    Make one with default_params() and change fields; species[0] is L, species[1] is S."""
+
+    _fields_ = [
+        ("internal_cookie", c_uint32),
+        ("dimension", c_uint32),
+        ("box_size", c_double),
+        ("dt", c_double),
+        ("stiffness", c_double),
+        ("amplitude", c_double),
+        ("frequency", c_double),
+        ("species", SpeciesParams * 2),
+        ("restitution", (c_double * 2) * 2),
+        ("meter_start", c_double),
+        ("meter_end", c_double),
+        ("neighbour_skin", c_double),
+        ("overlap_limit", c_double),
+        ("placement_tolerance", c_double),
+        ("placement_max_iterations", c_uint32),
+    ]
+
+    def copy(self):
+        other = Params()
+        ctypes.memmove(byref(other), byref(self), ctypes.sizeof(Params))
+        return other
+
+
+class _Counters(Structure):
+    _fields_ = [
+        ("contacts", c_uint64),
+        ("listed_pairs", c_uint64),
+        ("neighbour_builds", c_uint64),
+        ("neighbour_fallbacks", c_uint64),
+        ("deepest_overlap", c_double),
+        ("deepest_overlap_seen", c_double),
+        ("placement_iterations", c_uint64),
+        ("placement_max_overlap", c_double),
+    ]
+
+
+_LIBRARY_NAMES = {"darwin": "libshaketray.dylib", "win32": "shaketray.dll"}
+
+
+def _candidates():
+    name = _LIBRARY_NAMES.get(sys.platform, "libshaketray.so")
+    here = Path(__file__).resolve().parent
+    target = Path(os.environ.get("CARGO_TARGET_DIR") or here.parent / "target")
+    yield here / name
+    yield target / "release" / name
+    yield target / "debug" / name
+
+
+def _find_library():
+    explicit = os.environ.get("SHAKETRAY_LIB")
+    if explicit:
+        path = Path(explicit)
+        if path.is_dir():
+            path = path / _LIBRARY_NAMES.get(sys.platform, "libshaketray.so")
+        if not path.is_file():
+            raise ImportError(f"SHAKETRAY_LIB = {explicit!r}: no shaketray library there")
+        return path
+    tried = list(_candidates())
+    for path in tried:
+        if path.is_file():
+            return path
+    raise ImportError(
+        "libshaketray not found (build it with `cargo build --release -p shaketray-ffi`, "
+        "or set SHAKETRAY_LIB); looked in: " + ", ".join(map(str, tried))
+    )
+
+
+def _load():
+    path = _find_library()
+    lib = ctypes.CDLL(str(path))
+    S, P = c_int32, POINTER
+    sys_p = c_void_p
+    signatures = {
+        "shaketray_version": (c_char_p, []),
+        "shaketray_status_message": (c_char_p, [c_int32]),
+        "shaketray_status_name": (c_char_p, [c_int32]),
+        "shaketray_last_error": (S, [sys_p, P(c_char), c_size_t, P(c_size_t)]),
+        "shaketray_params_size": (c_size_t, []),
+        "shaketray_counters_size": (c_size_t, []),
+        "shaketray_params_default": (S, [c_uint32, P(Params)]),
+        "shaketray_params_validate": (S, [P(Params)]),
+        "shaketray_counts_for_area_fractions": (
+            S,
+            [P(Params), c_double, c_double, P(c_size_t), P(c_size_t)],
+        ),
+        "shaketray_system_size": (S, [c_uint32, c_size_t, P(c_size_t), P(c_size_t)]),
+        "shaketray_new": (S, [P(Params), c_size_t, P(sys_p)]),
+        "shaketray_free": (S, [sys_p]),
+        "shaketray_set_area_fractions": (S, [sys_p, c_double, c_double, c_uint64]),
+        "shaketray_set_random": (S, [sys_p, c_size_t, c_size_t, c_uint64]),
+        "shaketray_set_block": (S, [sys_p, c_size_t, c_size_t]),
+        "shaketray_set_explicit": (
+            S,
+            [sys_p, c_size_t, P(c_uint8), P(c_double), P(c_double), c_uint64],
+        ),
+        "shaketray_step": (S, [sys_p, c_uint64]),
+        "shaketray_dimension": (S, [sys_p, P(c_uint32)]),
+        "shaketray_capacity": (S, [sys_p, P(c_size_t)]),
+        "shaketray_particle_count": (S, [sys_p, P(c_size_t)]),
+        "shaketray_step_count": (S, [sys_p, P(c_uint64)]),
+        "shaketray_time": (S, [sys_p, P(c_double)]),
+        "shaketray_is_ready": (S, [sys_p, P(c_bool)]),
+        "shaketray_get_params": (S, [sys_p, P(Params)]),
+        "shaketray_get_counters": (S, [sys_p, P(_Counters)]),
+        "shaketray_copy_positions": (S, [sys_p, P(c_double), c_size_t, P(c_size_t)]),
+        "shaketray_copy_velocities": (S, [sys_p, P(c_double), c_size_t, P(c_size_t)]),
+        "shaketray_copy_species": (S, [sys_p, P(c_uint8), c_size_t, P(c_size_t)]),
+        "shaketray_order_parameter": (S, [sys_p, c_uint32, P(c_double)]),
+        "shaketray_large_spacing": (S, [sys_p, P(c_double)]),
+        "shaketray_mean_large_spacing": (S, [sys_p, P(c_double)]),
+        "shaketray_msd": (S, [sys_p, P(c_double)]),
+        "shaketray_meter_samples": (S, [sys_p, P(c_uint64)]),
+        "shaketray_state_hash": (S, [sys_p, P(c_uint64)]),
+        "shaketray_snapshot_write": (S, [sys_p, P(c_uint8), c_size_t, P(c_size_t)]),
+        "shaketray_snapshot_restore": (S, [sys_p, P(c_uint8), c_size_t]),
+    }
+    for name, (restype, argtypes) in signatures.items():
+        fn = getattr(lib, name)
+        fn.restype = restype
+        fn.argtypes = argtypes
+    for ours, theirs in [(Params, lib.shaketray_params_size()), (_Counters, lib.shaketray_counters_size())]:
+        if ctypes.sizeof(ours) != theirs:
+            raise ImportError(
+                f"{path}: {ours.__name__} is {theirs} bytes in the library, "
+                f"{ctypes.sizeof(ours)} here: this module does not match the library"
+            )
+    return lib, path
+
+
+_lib, _path = _load()
+
+
+def library_path():
+    """The path of the shared library in use."""
+    return _path
+
+
+def version():
+    """The library's version string."""
+    return _lib.shaketray_version().decode()
+
+
+def _message(handle):
+    needed = c_size_t(0)
+    _lib.shaketray_last_error(handle, None, 0, byref(needed))
+    buf = ctypes.create_string_buffer(needed.value + 1)
+    _lib.shaketray_last_error(handle, buf, len(buf), None)
+    return buf.value.decode("utf-8", "replace")
+
+
+def _check(status, handle=None):
+    if status != 0:
+        raise ShaketrayError(status, _message(handle))
+
+
+def default_params(dimension=2, **fields):
+    """The paper's parameters (Table 1) for dimension 2 (W = 40 cm) or 1 (W = 20 cm), with
+    any top-level field overridden by keyword, e.g. default_params(2, box_size=20.0)."""
+    p = Params()
+    _check(_lib.shaketray_params_default(dimension, byref(p)))
+    for name, value in fields.items():
+        if name not in dict(Params._fields_):
+            raise TypeError(f"shaketray_params has no field {name!r}")
+        setattr(p, name, value)
+    return p
+
+
+def _f64_array(values, count, name):
+    a = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
+    if a.size != count:
+        raise ValueError(f"{name} has {a.size} values, {count} expected")
+    return a
+
+
+class Simulation:
+    """One simulated system (a handle of the C library). Give at most one initial state:
+
+    - area_fractions=(rho_L, rho_S): the random 2D state, from `seed`;
+    - counts=(N_L, N_S): a random state (1D or 2D), from `seed`;
+    - block=(N_L, N_S): the 1D unmixed block state;
+    - species=, positions=, velocities= (and step=): an explicit state (arrays of N codes,
+      N x D cm and N x D cm/s);
+    - none: an empty system of `capacity` particles, e.g. to restore a snapshot into.
+
+    `params` (a Params, default: default_params(dimension)) sets the model; `dimension`
+    is used only when params is not given.
+    """
+
+    def __init__(
+        self,
+        params=None,
+        *,
+        area_fractions=None,
+        counts=None,
+        block=None,
+        species=None,
+        positions=None,
+        velocities=None,
+        step=0,
+        seed=1,
+        dimension=2,
+        capacity=None,
+    ):
+        self._handle = None
+        given = [
+            name
+            for name, value in [
+                ("area_fractions", area_fractions),
+                ("counts", counts),
+                ("block", block),
+                ("species", species),
+            ]
+            if value is not None
+        ]
+        if len(given) > 1:
+            raise TypeError(f"give one initial state, not {' and '.join(given)}")
+        if params is None:
+            params = default_params(dimension)
+        self._params_in = params.copy()
+        if capacity is None:
+            capacity = self._capacity_for(area_fractions, counts, block, species)
+        handle = c_void_p()
+        _check(_lib.shaketray_new(byref(self._params_in), capacity, byref(handle)))
+        self._handle = handle
+        if area_fractions is not None:
+            rho_l, rho_s = area_fractions
+            self._call(_lib.shaketray_set_area_fractions, c_double(rho_l), c_double(rho_s), seed)
+        elif counts is not None:
+            self._call(_lib.shaketray_set_random, counts[0], counts[1], seed)
+        elif block is not None:
+            self._call(_lib.shaketray_set_block, block[0], block[1])
+        elif species is not None:
+            self.set_state(species, positions, velocities, step)
+
+    def _capacity_for(self, area_fractions, counts, block, species):
+        if area_fractions is not None:
+            n_l, n_s = c_size_t(), c_size_t()
+            rho_l, rho_s = area_fractions
+            _check(
+                _lib.shaketray_counts_for_area_fractions(
+                    byref(self._params_in), rho_l, rho_s, byref(n_l), byref(n_s)
+                )
+            )
+            return n_l.value + n_s.value
+        if counts is not None:
+            return int(counts[0]) + int(counts[1])
+        if block is not None:
+            return int(block[0]) + int(block[1])
+        if species is not None:
+            return len(species)
+        return 0
+
+    @classmethod
+    def from_snapshot(cls, data, params=None):
+        """A new system restored from snapshot bytes (its dimension and particle count are
+        read from the snapshot header; `params` supplies the meter window)."""
+        data = bytes(data)
+        if len(data) < 32:
+            raise ShaketrayError(STATUS["SNAPSHOT_TRUNCATED"], "snapshot is truncated")
+        dimension, = struct.unpack_from("<I", data, 12)
+        count, = struct.unpack_from("<Q", data, 24)
+        if params is None and dimension in (1, 2):
+            params = default_params(dimension)
+        sim = cls(params, dimension=dimension, capacity=min(count, 2**62))
+        sim.restore(data)
+        return sim
+
+    # -- lifetime -------------------------------------------------------------------------
+
+    def close(self):
+        """Release the system now (also done when the object is collected)."""
+        if self._handle is not None:
+            _lib.shaketray_free(self._handle)
+            self._handle = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    def _live(self):
+        if self._handle is None:
+            raise ValueError("this Simulation was closed")
+        return self._handle
+
+    def _call(self, fn, *args):
+        handle = self._live()
+        _check(fn(handle, *args), handle)
+
+    def _get(self, fn, ctype):
+        out = ctype()
+        self._call(fn, byref(out))
+        return out.value
+
+    # -- state ----------------------------------------------------------------------------
+
+    def set_state(self, species, positions, velocities, step=0):
+        """Replace the state by an explicit one (copied)."""
+        codes = np.ascontiguousarray(species, dtype=np.uint8).reshape(-1)
+        n = codes.size
+        d = self.dimension
+        x = _f64_array(positions, n * d, "positions")
+        v = _f64_array(velocities, n * d, "velocities")
+        self._call(
+            _lib.shaketray_set_explicit,
+            n,
+            codes.ctypes.data_as(POINTER(c_uint8)),
+            x.ctypes.data_as(POINTER(c_double)),
+            v.ctypes.data_as(POINTER(c_double)),
+            step,
+        )
+
+    def step(self, steps=1):
+        """Advance `steps` time steps."""
+        if steps < 0:
+            raise ValueError("steps must not be negative")
+        self._call(_lib.shaketray_step, steps)
+
+    @property
+    def dimension(self):
+        return self._get(_lib.shaketray_dimension, c_uint32)
+
+    @property
+    def capacity(self):
+        return self._get(_lib.shaketray_capacity, c_size_t)
+
+    def __len__(self):
+        return self._get(_lib.shaketray_particle_count, c_size_t)
+
+    @property
+    def n_particles(self):
+        return len(self)
+
+    @property
+    def step_count(self):
+        return self._get(_lib.shaketray_step_count, c_uint64)
+
+    @property
+    def time(self):
+        """Simulated time, s."""
+        return self._get(_lib.shaketray_time, c_double)
+
+    @property
+    def ready(self):
+        return self._get(_lib.shaketray_is_ready, c_bool)
+
+    @property
+    def params(self):
+        """A copy of the system's parameters."""
+        p = Params()
+        self._call(_lib.shaketray_get_params, byref(p))
+        return p
+
+    @property
+    def counters(self):
+        """Work counters, as a dict."""
+        c = _Counters()
+        self._call(_lib.shaketray_get_counters, byref(c))
+        return {name: getattr(c, name) for name, _ in _Counters._fields_}
+
+    def _copy(self, fn, dtype, ctype):
+        handle = self._live()
+        needed = c_size_t()
+        _check(fn(handle, None, 0, byref(needed)), handle)
+        out = np.empty(needed.value, dtype=dtype)
+        _check(fn(handle, out.ctypes.data_as(POINTER(ctype)), out.size, None), handle)
+        return out
+
+    @property
+    def positions(self):
+        """Positions in [0, W), cm: a new numpy array of shape (N, D)."""
+        return self._copy(_lib.shaketray_copy_positions, np.float64, c_double).reshape(
+            -1, self.dimension
+        )
+
+    @property
+    def velocities(self):
+        """Velocities, cm/s: a new numpy array of shape (N, D)."""
+        return self._copy(_lib.shaketray_copy_velocities, np.float64, c_double).reshape(
+            -1, self.dimension
+        )
+
+    @property
+    def species(self):
+        """Species codes (LARGE = 0, SMALL = 1): a new numpy uint8 array of shape (N,)."""
+        return self._copy(_lib.shaketray_copy_species, np.uint8, c_uint8)
+
+    # -- observables ----------------------------------------------------------------------
+
+    def order_parameter(self, m=40):
+        """Phi (Eq. 7) on an m x m grid (2D)."""
+        out = c_double()
+        self._call(_lib.shaketray_order_parameter, m, byref(out))
+        return out.value
+
+    def large_spacing(self):
+        """Current L spacing along the line, cm (1D)."""
+        return self._get(_lib.shaketray_large_spacing, c_double)
+
+    def mean_large_spacing(self):
+        """x_ave^L over the window [meter_start, meter_end] so far, cm (1D)."""
+        return self._get(_lib.shaketray_mean_large_spacing, c_double)
+
+    def msd(self):
+        """MSD of the L particles over the window so far, cm^2 (1D)."""
+        return self._get(_lib.shaketray_msd, c_double)
+
+    @property
+    def meter_samples(self):
+        """States the 1D meter has sampled."""
+        return self._get(_lib.shaketray_meter_samples, c_uint64)
+
+    @property
+    def state_hash(self):
+        """The 64-bit state hash (equal to the Rust kernel's and the C library's)."""
+        return self._get(_lib.shaketray_state_hash, c_uint64)
+
+    # -- snapshots ------------------------------------------------------------------------
+
+    def snapshot(self):
+        """The whole state as bytes (restore with restore() or Simulation.from_snapshot)."""
+        return self._copy(_lib.shaketray_snapshot_write, np.uint8, c_uint8).tobytes()
+
+    def restore(self, data):
+        """Replace the state by a snapshot; a refused one changes nothing."""
+        buf = np.frombuffer(bytes(data), dtype=np.uint8)
+        self._call(_lib.shaketray_snapshot_restore, buf.ctypes.data_as(POINTER(c_uint8)), buf.size)
+
+    def __repr__(self):
+        if self._handle is None:
+            return "<Simulation closed>"
+        return (
+            f"<Simulation {self.dimension}D, {len(self)} particles, step {self.step_count}, "
+            f"t = {self.time:g} s>"
+        )
+
+
+if __name__ == "__main__":
+    # The default case, printed as the C and C++ examples print it.
+    steps = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
+    sim = Simulation(area_fractions=(0.30, 0.25), seed=1)
+    sim.step(steps)
+    print(f"shaketray {version()} (Python): {len(sim)} particles, {steps} steps, t = {sim.time:g} s")
+    print(f"phi_m40 = {sim.order_parameter(40)!r}")
+    print(f"hash = 0x{sim.state_hash:016x}")

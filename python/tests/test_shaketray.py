@@ -1,0 +1,210 @@
+"""Tests of the Python binding (python/shaketray.py) over libshaketray.
+
+Run: python3 -m pytest -q python/tests   (after cargo build --release -p shaketray-ffi)
+"""
+
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+import shaketray  # noqa: E402
+from shaketray import STATUS, ShaketrayError, Simulation, default_params  # noqa: E402
+
+ROOT = HERE.parent.parent
+
+
+def golden(key):
+    for line in (ROOT / "tests" / "golden" / "values.txt").read_text().splitlines():
+        line = line.strip()
+        if line and not line.startswith("#") and "=" in line:
+            k, v = (s.strip() for s in line.split("=", 1))
+            if k == key:
+                return v
+    raise KeyError(key)
+
+
+def test_default_case_after_1000_steps_matches_the_golden_hash():
+    sim = Simulation(area_fractions=(0.30, 0.25), seed=1)
+    assert len(sim) == 611 + 2037
+    assert sim.state_hash == int(golden("paper_2d.placed.hash"), 16)
+    sim.step(1000)
+    print(f"hash = 0x{sim.state_hash:016x}")
+    assert sim.state_hash == int(golden("paper_2d.steps_1000.hash"), 16)
+    assert sim.step_count == 1000
+    assert sim.time == pytest.approx(0.1)
+    assert -1.0 <= sim.order_parameter(40) <= 1.0
+
+
+def test_arrays_are_numpy_copies_of_the_right_shape():
+    sim = Simulation(area_fractions=(0.05, 0.05), seed=3)
+    sim.step(20)
+    n = len(sim)
+    x, v, s = sim.positions, sim.velocities, sim.species
+    assert x.shape == (n, 2) and x.dtype == np.float64
+    assert v.shape == (n, 2) and v.dtype == np.float64
+    assert s.shape == (n,) and s.dtype == np.uint8
+    assert ((x >= 0.0) & (x < 40.0)).all()
+    assert (s == shaketray.LARGE).sum() == 102 and (s == shaketray.SMALL).sum() == 407
+    assert np.abs(v).max() > 0.0
+    x[:] = -1.0  # a copy: the system is unaffected
+    assert (sim.positions >= 0.0).all()
+
+
+def test_errors_are_exceptions_with_the_librarys_message():
+    p = default_params(2)
+    p.species[shaketray.SMALL].mass = -2.0
+    with pytest.raises(ShaketrayError) as e:
+        Simulation(p, area_fractions=(0.30, 0.25))
+    assert e.value.status == STATUS["INVALID_PARAMS"]
+    assert e.value.status_name == "SHAKETRAY_STATUS_INVALID_PARAMS"
+    assert e.value.detail == "mass m_S = -2 must be positive"
+    assert "mass m_S = -2 must be positive" in str(e.value)
+
+    with pytest.raises(ShaketrayError, match="dimension = 5"):
+        default_params(5)
+    with pytest.raises(ShaketrayError) as e:
+        Simulation(area_fractions=(0.6, 0.5))
+    assert e.value.status == STATUS["INVALID_ARGUMENT"]
+    with pytest.raises(ShaketrayError) as e:
+        Simulation(counts=(300_000, 0))
+    assert e.value.status == STATUS["CAPACITY_EXCEEDED"]
+    with pytest.raises(TypeError):
+        default_params(2, no_such_field=1)
+
+    sim = Simulation(area_fractions=(0.05, 0.05), seed=2)
+    with pytest.raises(ShaketrayError) as e:
+        sim.mean_large_spacing()
+    assert e.value.status == STATUS["WRONG_DIMENSION"]
+    with pytest.raises(ShaketrayError) as e:
+        sim.order_parameter(0)
+    assert e.value.status == STATUS["INVALID_ARGUMENT"]
+    empty = Simulation(capacity=10)
+    with pytest.raises(ShaketrayError) as e:
+        empty.step(1)
+    assert e.value.status == STATUS["NOT_READY"]
+    sim.close()
+    with pytest.raises(ValueError):
+        sim.step(1)
+
+
+def test_snapshots_round_trip_and_damage_is_refused():
+    straight = Simulation(area_fractions=(0.05, 0.05), seed=5)
+    split = Simulation(area_fractions=(0.05, 0.05), seed=5)
+    split.step(100)
+    snap = split.snapshot()
+    assert len(snap) == 176 + 49 * len(split)
+
+    other = Simulation(area_fractions=(0.05, 0.05), seed=6)
+    before = other.state_hash
+    damaged = bytearray(snap)
+    damaged[300] ^= 0x01
+    with pytest.raises(ShaketrayError) as e:
+        other.restore(damaged)
+    assert e.value.status == STATUS["SNAPSHOT_CORRUPT"]
+    assert "checksum" in e.value.detail
+    with pytest.raises(ShaketrayError) as e:
+        other.restore(snap[:-10])
+    assert e.value.status == STATUS["SNAPSHOT_TRUNCATED"]
+    with pytest.raises(ShaketrayError) as e:
+        Simulation(block=(8, 16), dimension=1).restore(snap)
+    assert e.value.status == STATUS["SNAPSHOT_INCOMPATIBLE"]
+    assert other.state_hash == before
+
+    other.restore(snap)
+    other.step(100)
+    straight.step(200)
+    assert other.state_hash == straight.state_hash
+
+    again = Simulation.from_snapshot(snap)
+    assert again.state_hash == split.state_hash and again.step_count == 100
+
+
+def test_the_1d_meter():
+    p = default_params(1, meter_start=0.002, meter_end=0.005)
+    sim = Simulation(p, block=(8, 16))
+    assert sim.dimension == 1
+    assert sim.large_spacing() == pytest.approx(1.0)
+    with pytest.raises(ShaketrayError) as e:
+        sim.mean_large_spacing()
+    assert e.value.status == STATUS["NO_VALUE"]
+    sim.step(100)
+    assert sim.meter_samples == 31
+    assert 0.9 < sim.mean_large_spacing() < 1.1
+    assert sim.msd() >= 0.0
+    assert sim.positions.shape == (24, 1)
+    with pytest.raises(ShaketrayError) as e:
+        sim.order_parameter(40)
+    assert e.value.status == STATUS["WRONG_DIMENSION"]
+
+
+def test_explicit_states():
+    species = [0, 1, 1]
+    pos = [[1.0, 1.0], [5.0, 5.0], [-3.0, 41.5]]
+    vel = [[0.5, 0.0], [0.0, -0.5], [1.0, 1.0]]
+    sim = Simulation(species=species, positions=pos, velocities=vel, step=42)
+    assert sim.step_count == 42
+    assert np.allclose(sim.positions, [[1.0, 1.0], [5.0, 5.0], [37.0, 1.5]])
+    assert (sim.velocities == np.array(vel)).all()
+    with pytest.raises(ShaketrayError, match=r"species\[1\] = 3"):
+        sim.set_state([0, 3, 1], pos, vel)
+    with pytest.raises(ValueError):
+        sim.set_state(species, pos[:2], vel)
+    sim.step(5)
+    assert sim.step_count == 47
+
+
+def test_distinct_simulations_step_on_different_threads_at_once():
+    def run(seed):
+        sim = Simulation(area_fractions=(0.05, 0.05), seed=seed)
+        sim.step(100)
+        return sim.state_hash
+
+    alone = [run(s) for s in (1, 2, 3)]
+    together = [None] * 3
+
+    def work(i):
+        together[i] = run(i + 1)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert together == alone
+
+
+def test_params_and_counters():
+    p = default_params(2)
+    assert (p.box_size, p.dt, p.species[0].diameter, p.restitution[0][1]) == (40.0, 1e-4, 1.0, 0.5)
+    sim = Simulation(p, area_fractions=(0.05, 0.05))
+    sim.step(10)
+    got = sim.params
+    assert got.box_size == 40.0 and got.meter_end == 200.0
+    c = sim.counters
+    assert c["neighbour_builds"] >= 1 and c["placement_iterations"] >= 0
+    assert "Simulation 2D" in repr(sim)
+    assert shaketray.version()
+
+
+def test_the_library_is_found_by_the_environment_variable():
+    code = "import shaketray; print(shaketray.library_path())"
+    env = dict(os.environ, SHAKETRAY_LIB=str(shaketray.library_path()))
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=HERE.parent, env=env, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == str(shaketray.library_path())
+    env["SHAKETRAY_LIB"] = "/nonexistent/libshaketray.so"
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=HERE.parent, env=env, capture_output=True, text=True
+    )
+    assert out.returncode != 0
+    assert "SHAKETRAY_LIB" in out.stderr
