@@ -174,6 +174,9 @@ pub fn command(a: &PaperArgs) -> Result<(), Failure> {
             }
         );
     }
+    // Refuse a bad setup now rather than after the sweeps.
+    plan.two_d.check()?;
+    plan.two_d.params()?;
     let data = a.out.join("data");
     let mut figures = Vec::new();
 

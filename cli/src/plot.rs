@@ -396,7 +396,8 @@ fn draw_heat_map<DB: DrawingBackend>(
     let mut chart = ChartBuilder::on(&main)
         .caption(&h.title, font(19.0))
         .margin(12)
-        .x_label_area_size(62)
+        .margin_bottom(30)
+        .x_label_area_size(56)
         .y_label_area_size(70)
         // An i32 range includes its end: 0..n-1 has the n cells (plus the segmented end).
         .build_cartesian_2d(
@@ -501,11 +502,12 @@ fn draw_colour_bar<DB: DrawingBackend>(
 ) -> Result<(), Failure> {
     let (lo, hi) = h.range;
     let mut bar = ChartBuilder::on(side)
-        .margin_top(48)
-        .margin_bottom(74)
+        .margin_top(40)
+        .margin_bottom(98)
         .margin_right(40)
         .y_label_area_size(48)
         .caption(&h.value_label, font(17.0))
+        .set_label_area_size(LabelAreaPosition::Top, 14)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(plot_err)?;
     bar.configure_mesh()

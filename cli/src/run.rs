@@ -388,7 +388,8 @@ impl Observer for RunWriter<'_> {
     }
 
     fn progress(&mut self, step: u64, end: u64) {
-        self.progress.update(step, end, &self.note);
+        let note = format!("t = {:.1} s  {}", step as f64 * self.setup.dt, self.note);
+        self.progress.update(step, end, &note);
     }
 }
 
@@ -464,7 +465,7 @@ pub fn command(a: &RunArgs) -> Result<(), Failure> {
         println!(
             "Phi_av = {:.4} over the last {} s ({} samples), final Phi = {:.4}, state hash {}",
             r.phi_av.unwrap_or(f64::NAN),
-            setup.average_over,
+            setup.average_over.min(setup.t_end),
             r.phi_av_samples,
             r.phi_final.unwrap_or(f64::NAN),
             r.state_hash
@@ -524,7 +525,7 @@ pub fn execute(
         formats,
         series,
         snapshots: Vec::new(),
-        progress: Progress::new(style, format!("t_end = {} s", setup.t_end)),
+        progress: Progress::new(style, format!("run to T = {} s", setup.t_end)),
         note: String::new(),
         style,
     };

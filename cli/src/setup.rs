@@ -166,7 +166,10 @@ impl Setup {
         if !(self.average_over.is_finite() && self.average_over > 0.0) {
             return Err(bad("--average-over", self.average_over));
         }
-        if !(self.tau.is_finite() && self.tau >= 0.0 && self.tau <= self.t_end) {
+        // tau only defines the 1D window.
+        if self.dimension == 1
+            && !(self.tau.is_finite() && self.tau >= 0.0 && self.tau <= self.t_end)
+        {
             return Err(Failure::Usage(format!(
                 "--tau = {} must lie in [0, T = {}]",
                 self.tau, self.t_end

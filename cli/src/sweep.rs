@@ -981,10 +981,12 @@ pub fn map_figure(a: &MapArgs) -> Result<(Figure, Value), Failure> {
     let mut sums: BTreeMap<(usize, usize), (f64, usize, Option<Cell>)> = BTreeMap::new();
     let mut all = Vec::new();
     let spec = spec_of(&m);
+    let mut present = 0;
     for (p, key) in spec.points.iter().zip(&m.points) {
         let Ok(r) = read_json::<PointResult>(&point_path(&a.sweep, key)) else {
             continue;
         };
+        present += 1;
         let xi = xa.values.iter().position(|v| *v == p[dims[0]]).unwrap_or(0);
         let yi = ya.values.iter().position(|v| *v == p[dims[1]]).unwrap_or(0);
         let e = sums.entry((xi, yi)).or_insert((0.0, 0, None));
@@ -1066,10 +1068,9 @@ pub fn map_figure(a: &MapArgs) -> Result<(Figure, Value), Failure> {
         .title
         .clone()
         .unwrap_or_else(|| format!("{value_label}: {where_}"));
-    let present = cells.len();
     let note = format!(
-        "{present} of {} cells run{}",
-        xa.values.len() * ya.values.len(),
+        "{present} of {} grid points run{}",
+        m.points.len(),
         if two_d {
             ""
         } else {
