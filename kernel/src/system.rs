@@ -71,7 +71,7 @@ pub struct System<const D: usize, const N: usize, const G: usize, const P: usize
     pub(crate) skin: f64,
     pub(crate) overlap_limit: f64,
     /// Largest fixed-point move per step and axis (see [`MAX_MOVE`]).
-    pub(crate) max_move: i64,
+    pub(crate) max_move: f64,
     pub(crate) len: usize,
     pub(crate) step: u64,
     pub(crate) ready: bool,
@@ -126,7 +126,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             half_dt_over_mass: [0.0; 2],
             skin: 0.0,
             overlap_limit: 0.0,
-            max_move: 0,
+            max_move: 0.0,
             len: 0,
             step: 0,
             ready: false,
@@ -178,9 +178,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
         self.apply_overlap_limit();
         self.max_reach = params.max_diameter();
-        // MAX_MOVE of the shortest contact distance (< W/4, so it fits in an i64).
+        // MAX_MOVE of the shortest contact distance, in units (< W/4: far inside an i64).
         let shortest_reach = libm::fmin(params.species[0].diameter, params.species[1].diameter);
-        self.max_move = libm::floor(MAX_MOVE * shortest_reach * self.torus.per_cm) as i64;
+        self.max_move = libm::floor(MAX_MOVE * shortest_reach * self.torus.per_cm);
         for s in [LARGE, SMALL] {
             self.half_dt_over_mass[s] = 0.5 * params.dt / params.species[s].mass;
         }
@@ -347,36 +347,65 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         if !self.ready {
             return Err(Error::NotReady);
         }
-        for _ in 0..steps {
-            if let Err(e) = self.advance() {
-                self.ready = false;
-                return Err(e);
+        if let Err(e) = self.advance(steps) {
+            self.ready = false;
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// `steps` velocity-Verlet steps: half kick, drift, forces at (r_{n+1}, v_{n+1/2},
+    /// t_{n+1}), half kick. The closing half kick of one step and the opening half kick and
+    /// drift of the next share one pass over the particles (the same operations in the same
+    /// order as two passes, so the same bits).
+    fn advance(&mut self, steps: u64) -> Result<(), Error> {
+        if steps == 0 {
+            return Ok(());
+        }
+        let mut moved = self.kick_drift::<false>()?;
+        for remaining in (0..steps).rev() {
+            self.step += 1;
+            if self.len > 0 && !self.nbr.covers(moved.0, moved.1, self.torus.unit) {
+                self.rebuild()?;
+            }
+            self.compute_forces()?;
+            if remaining > 0 {
+                moved = self.kick_drift::<true>()?;
+            } else {
+                self.close_kick()?;
             }
         }
         Ok(())
     }
 
-    /// One velocity-Verlet step: half kick, drift, forces at (r_{n+1}, v_{n+1/2}, t_{n+1}),
-    /// half kick.
+    /// If `CLOSE`, the closing half kick v += (dt/2) F/m of the step just computed; then the
+    /// opening half kick and the drift of the next step. Returns the per-axis range of the
+    /// particles' fixed-point displacements since the neighbour list was built.
     ///
-    /// The loops carry no early exits (so they stay branch-free); a failure is flagged and
+    /// The loop carries no early exits (so it stays branch-free); a failure is flagged and
     /// the offending particle found afterwards.
-    fn advance(&mut self) -> Result<(), Error> {
+    fn kick_drift<const CLOSE: bool>(&mut self) -> Result<([i64; D], [i64; D]), Error> {
         let n = self.len;
         let dt = self.params.dt;
         let per_cm = self.torus.per_cm;
-        let max_move = self.max_move as u64;
+        let max_move = self.max_move;
         let h = self.half_dt_over_mass;
         let mut lo = [i64::MAX; D];
         let mut hi = [i64::MIN; D];
         let mut runaway = false;
+        let mut finite = true;
         let (vel, force) = (&mut self.vel[..n], &self.force[..n]);
         let (pos, species) = (&mut self.pos[..n], &self.species[..n]);
         let reference = &self.nbr.reference[..n];
         for i in 0..n {
             let h = h[(species[i] & 1) as usize];
             for a in 0..D {
-                let va = vel[i][a] + h * force[i][a];
+                let mut va = vel[i][a];
+                if CLOSE {
+                    va += h * force[i][a];
+                    finite &= va.is_finite();
+                }
+                va += h * force[i][a];
                 vel[i][a] = va;
                 let (units, too_far) = drift_units(dt * va * per_cm, max_move);
                 runaway |= too_far;
@@ -386,6 +415,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 lo[a] = lo[a].min(off);
                 hi[a] = hi[a].max(off);
             }
+        }
+        if !finite {
+            // The closing kick of the step just computed went wrong.
+            let particle = (0..n)
+                .find(|&i| !self.vel[i].iter().all(|v| v.is_finite()))
+                .unwrap_or(0);
+            return Err(Error::NonFinite {
+                step: self.step,
+                particle,
+            });
         }
         if runaway {
             // A longer move could carry a pair through each other between two steps.
@@ -397,11 +436,13 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 particle,
             });
         }
-        self.step += 1;
-        if n > 0 && !self.nbr.covers(lo, hi, self.torus.unit) {
-            self.rebuild()?;
-        }
-        self.compute_forces()?;
+        Ok((lo, hi))
+    }
+
+    /// The closing half kick of the last step of a call.
+    fn close_kick(&mut self) -> Result<(), Error> {
+        let n = self.len;
+        let h = self.half_dt_over_mass;
         let mut finite = true;
         let (vel, force, species) = (&mut self.vel[..n], &self.force[..n], &self.species[..n]);
         for i in 0..n {
@@ -745,13 +786,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::
 }
 
 /// The fixed-point move for a displacement of `x` units, rounded to nearest (ties away from
-/// zero), and whether it is longer than `max_move` (or not finite).
+/// zero), and whether it is longer than `max_move` units (or not finite).
 #[inline(always)]
-fn drift_units(x: f64, max_move: u64) -> (i64, bool) {
-    let units = crate::torus::round_half_away(x);
+fn drift_units(x: f64, max_move: f64) -> (i64, bool) {
     (
-        units,
-        !(libm::fabs(x) <= crate::torus::MAX_STEP) | (units.unsigned_abs() > max_move),
+        crate::torus::round_half_away(x),
+        !(libm::fabs(x) <= max_move),
     )
 }
 
