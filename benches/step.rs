@@ -6,6 +6,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use shaketray_kernel::{Counts, Params, PlacementOptions, System};
 
 type Paper2D = System<2, 8192, 8192, 49152>;
+/// Room for the size scan: W = 240 at (0.30, 0.25) is 95,328 particles.
+type Large2D = System<2, 131072, 131072, 786432>;
 type Line = System<1, 256, 256, 1536>;
 
 fn boxed<T>() -> Box<T> {
@@ -16,22 +18,48 @@ fn boxed<T>() -> Box<T> {
 /// The paper's 2D system at (rho_L, rho_S), seed 1, after 2,000 steps of warm-up so that
 /// the contacts are those of a running system, not of the relaxed start.
 fn warmed(rho_l: f64, rho_s: f64) -> Box<Paper2D> {
-    let params = Params::paper_2d();
-    let counts = params.counts_for_area_fractions(rho_l, rho_s).unwrap();
     let mut sys = boxed::<Paper2D>();
+    warm_up(&mut sys, 40.0, rho_l, rho_s);
+    sys
+}
+
+fn warm_up<const N: usize, const G: usize, const P: usize>(
+    sys: &mut System<2, N, G, P>,
+    box_size: f64,
+    rho_l: f64,
+    rho_s: f64,
+) {
+    let mut params = Params::paper_2d();
+    params.box_size = box_size;
+    let counts = params.counts_for_area_fractions(rho_l, rho_s).unwrap();
     sys.init_random(&params, counts, 1, &PlacementOptions::default())
         .unwrap();
     sys.step(2_000).unwrap();
-    sys
 }
 
 fn step_2d(c: &mut Criterion) {
     let mut group = c.benchmark_group("step_2d");
-    for (rl, rs) in [(0.30, 0.25), (0.30, 0.55)] {
+    for (rl, rs) in [(0.30, 0.25), (0.30, 0.55), (0.05, 0.80)] {
         let mut sys = warmed(rl, rs);
         group.throughput(Throughput::Elements(sys.len() as u64));
         group.bench_function(
             BenchmarkId::from_parameter(format!("{rl:.2}_{rs:.2}_n{}", sys.len())),
+            |b| b.iter(|| sys.step(1).unwrap()),
+        );
+    }
+    group.finish();
+}
+
+/// Cost per particle-step from 2,648 to 95,328 particles at (0.30, 0.25): W = 40 .. 240.
+fn size_scan(c: &mut Criterion) {
+    let mut group = c.benchmark_group("size_scan_0.30_0.25");
+    group.sample_size(20);
+    for w in [40.0, 80.0, 160.0, 240.0] {
+        let mut sys = boxed::<Large2D>();
+        warm_up(&mut sys, w, 0.30, 0.25);
+        group.throughput(Throughput::Elements(sys.len() as u64));
+        group.bench_function(
+            BenchmarkId::from_parameter(format!("w{w}_n{}", sys.len())),
             |b| b.iter(|| sys.step(1).unwrap()),
         );
     }
@@ -65,5 +93,5 @@ fn order_parameter(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step_2d, step_1d, order_parameter);
+criterion_group!(benches, step_2d, size_scan, step_1d, order_parameter);
 criterion_main!(benches);
