@@ -16,32 +16,57 @@ pub fn order_parameter_of_field(sigma: &[f64], m: usize) -> f64 {
     order_parameter_with(m, |c| sigma[c])
 }
 
-/// Eq. 7 for a field given cell by cell (`sigma(i + M j)`).
+/// Eq. 7 for a field given cell by cell (`sigma(i + M j)`): the correlation along x
+/// within each row j, minus the correlation along y within each column i.
 fn order_parameter_with(m: usize, sigma: impl Fn(usize) -> f64) -> f64 {
     let m2 = (m * m) as f64;
-    // Correlation along x within each row j, then along y within each column i.
-    let band = |index: &dyn Fn(usize) -> usize| {
-        let (mut sum, mut sum_sq) = (0.0, 0.0);
-        for k in 0..m {
-            let s = sigma(index(k));
-            sum += s;
-            sum_sq += s * s;
-        }
+    // Row j starts at cell M j and steps by 1; column i starts at cell i and steps by M.
+    let along_x = bands(m, m2, &sigma, m, 1);
+    let along_y = bands(m, m2, &sigma, 1, m);
+    along_x - along_y
+}
+
+/// Sum over the M bands b = 0..M (band b: the cells b * spacing + k * stride, k = 0..M) of
+/// (sum_k s)^2 / (M^2 sum_k s^2), an empty band counting 0. Four bands are accumulated side
+/// by side (independent sums, so the adds overlap); each band's own sums run in k order
+/// and the band terms are added in b order, as a plain double loop would.
+#[inline(always)]
+fn bands(m: usize, m2: f64, sigma: &impl Fn(usize) -> f64, spacing: usize, stride: usize) -> f64 {
+    const LANES: usize = 4;
+    let term = |sum: f64, sum_sq: f64| {
         if sum_sq > 0.0 {
             sum * sum / (m2 * sum_sq)
         } else {
             0.0
         }
     };
-    let mut along_x = 0.0;
-    for j in 0..m {
-        along_x += band(&|i| i + m * j);
+    let mut total = 0.0;
+    let mut b = 0;
+    while b + LANES <= m {
+        let (mut sum, mut sum_sq) = ([0.0; LANES], [0.0; LANES]);
+        for k in 0..m {
+            for l in 0..LANES {
+                let s = sigma((b + l) * spacing + k * stride);
+                sum[l] += s;
+                sum_sq[l] += s * s;
+            }
+        }
+        for l in 0..LANES {
+            total += term(sum[l], sum_sq[l]);
+        }
+        b += LANES;
     }
-    let mut along_y = 0.0;
-    for i in 0..m {
-        along_y += band(&|j| i + m * j);
+    while b < m {
+        let (mut sum, mut sum_sq) = (0.0, 0.0);
+        for k in 0..m {
+            let s = sigma(b * spacing + k * stride);
+            sum += s;
+            sum_sq += s * s;
+        }
+        total += term(sum, sum_sq);
+        b += 1;
     }
-    along_x - along_y
+    total
 }
 
 impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
@@ -77,9 +102,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let d_l = self.params.species[LARGE].diameter;
         let d_s = self.params.species[SMALL].diameter;
         let (area_l, area_s) = (d_l * d_l, d_s * d_s);
-        let counts = &*counts;
+        // sigma (Eq. 6) once per cell, stored over the cell's two count words.
+        for pair in counts.chunks_exact_mut(2) {
+            let sigma = pair[0] as f64 * area_l - pair[1] as f64 * area_s;
+            let bits = sigma.to_bits();
+            pair[0] = bits as u32;
+            pair[1] = (bits >> 32) as u32;
+        }
+        let field = &*counts;
         Ok(order_parameter_with(m, |c| {
-            counts[2 * c] as f64 * area_l - counts[2 * c + 1] as f64 * area_s
+            f64::from_bits(field[2 * c] as u64 | (field[2 * c + 1] as u64) << 32)
         }))
     }
 
