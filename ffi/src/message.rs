@@ -105,7 +105,9 @@ pub(crate) fn status_of(e: &Error) -> Status {
         Error::AreaFraction { .. }
         | Error::LengthMismatch { .. }
         | Error::StateNotFinite { .. } => Status::InvalidArgument,
-        Error::PlacementFailed { .. } | Error::BlockDoesNotFit { .. } => Status::PlacementFailed,
+        Error::PlacementFailed { .. } | Error::BlockDoesNotFit { .. } | Error::TooDense { .. } => {
+            Status::PlacementFailed
+        }
         Error::NonFinite { .. }
         | Error::DeepOverlap { .. }
         | Error::RunawayStep { .. }

@@ -88,8 +88,11 @@ pub enum Error {
     CapacityExceeded { requested: usize, capacity: usize },
     /// The M x M grid needs more cells than the system's grid capacity.
     GridCapacityExceeded { requested: usize, capacity: usize },
-    /// An area fraction outside [0, 1) or a sum the paper's grid never asks for.
+    /// An area fraction outside [0, 1), or a total past the hexagonal packing.
     AreaFraction { field: Field, value: f64 },
+    /// The particles would cover more of the box than any placement reaches (the
+    /// hexagonal packing 0.9069 in 2D, the whole line in 1D).
+    TooDense { filled: f64, limit: f64 },
     /// The placement could not bring the largest overlap under the tolerance (both as
     /// fractions of the pair's smaller diameter).
     PlacementFailed {
@@ -212,6 +215,11 @@ impl fmt::Display for Error {
                 f,
                 "{} = {value} is outside the range the initializer accepts ([0, 1), sum < 0.9069)",
                 field.name()
+            ),
+            Error::TooDense { filled, limit } => write!(
+                f,
+                "the particles would cover {filled:.4} of the box, more than any placement \
+                 can reach ({limit:.4}); refused without trying"
             ),
             Error::PlacementFailed { max_overlap, tolerance, iterations } => write!(
                 f,

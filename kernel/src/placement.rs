@@ -8,7 +8,7 @@
 
 use crate::contact::{contact_force, Contact, PairLaw};
 use crate::error::{Error, Field};
-use crate::params::{Counts, Params, Species};
+use crate::params::{Counts, Params, Species, HEXAGONAL_PACKING};
 use crate::rng::SplitMix64;
 use crate::system::System;
 use crate::torus::Torus;
@@ -88,6 +88,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             });
         }
         self.configure(params, counts.total())?;
+        // Refuse at once what no relaxation can reach: more disc area than the hexagonal
+        // packing covers (2D), more total diameter than the line (1D).
+        let filled = packing_fraction::<D>(params, counts);
+        if !(filled < if D == 1 { 1.0 } else { HEXAGONAL_PACKING }) {
+            self.len = 0;
+            return Err(Error::AreaFraction {
+                field: Field::AreaFractionSmall,
+                value: filled,
+            });
+        }
         let d_min = libm::fmin(params.species[0].diameter, params.species[1].diameter);
         let mut rng = SplitMix64::new(seed);
         for i in 0..self.len {
@@ -363,6 +373,19 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             self.force[i] = fi;
         }
         (max_overlap, max_fraction)
+    }
+}
+
+/// Fraction of the box the particles would cover: disc area over W^2 in 2D, total diameter
+/// over W in 1D.
+fn packing_fraction<const D: usize>(params: &Params, counts: Counts) -> f64 {
+    let [l, s] = params.species;
+    let w = params.box_size;
+    if D == 1 {
+        (counts.large as f64 * l.diameter + counts.small as f64 * s.diameter) / w
+    } else {
+        let disc = |d: f64| 0.25 * core::f64::consts::PI * d * d;
+        (counts.large as f64 * disc(l.diameter) + counts.small as f64 * disc(s.diameter)) / (w * w)
     }
 }
 

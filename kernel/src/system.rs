@@ -308,6 +308,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         self.rebuild()?;
         match self.compute_forces() {
             Ok(()) => {
+                // A non-finite start (e.g. a tray speed 2 pi A nu that overflows) is refused
+                // here rather than carried into the first step as a ready state.
+                let bad = (0..self.len).find(|&i| !self.force[i].iter().all(|f| f.is_finite()));
+                if let Some(particle) = bad {
+                    self.len = 0;
+                    return Err(Error::NonFinite {
+                        step: self.step,
+                        particle,
+                    });
+                }
                 self.ready = true;
                 Ok(())
             }
@@ -364,7 +374,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
         let mut moved = self.kick_drift::<false>()?;
         for remaining in (0..steps).rev() {
-            self.step += 1;
+            // Wrapping: a loaded step count may be anything (same bits in every profile).
+            self.step = self.step.wrapping_add(1);
             if self.len > 0 && !self.nbr.covers(moved.0, moved.1, self.torus.unit) {
                 self.rebuild()?;
             }
@@ -432,7 +443,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 .find(|&i| (0..D).any(|a| drift_units(dt * self.vel[i][a] * per_cm, max_move).1))
                 .unwrap_or(0);
             return Err(Error::RunawayStep {
-                step: self.step + 1,
+                step: self.step.wrapping_add(1),
                 particle,
             });
         }
