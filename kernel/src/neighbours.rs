@@ -71,14 +71,39 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
     }
 
     /// Whether the list still holds every pair that can be in contact, given the per-axis
-    /// range `[lo, hi]` of each particle's fixed-point displacement since the build.
+    /// range `[lo, hi]` of each particle's fixed-point displacement since the build and the
+    /// coordinates `pos` now.
     ///
-    /// For any common shift u, |d_ij(now) - d_ij(build)| <= |dr_i - u| + |dr_j - u|; with u
-    /// the centre of the displacement box, each term is at most the box's half-diagonal.
-    pub fn covers(&self, lo: [i64; D], hi: [i64; D], unit: f64) -> bool {
+    /// For any common shift u, |d_ij(now) - d_ij(build)| <= |dr_i - u| + |dr_j - u|, so the
+    /// list holds while 2 max_i |dr_i - u| < skin. With u the centre of the displacement
+    /// box, the box's half-diagonal bounds every |dr_i - u| at no cost; only when that
+    /// bound fails is the exact maximum computed (one more pass), which keeps a list
+    /// about a third longer.
+    pub fn covers(&self, lo: [i64; D], hi: [i64; D], unit: f64, pos: &[[u64; D]]) -> bool {
         if self.held_skin < 0.0 {
             return false;
         }
+        if self.covers_by_box(lo, hi, unit) {
+            return true;
+        }
+        let mut centre = [0i64; D];
+        for a in 0..D {
+            centre[a] = ((lo[a] as i128 + hi[a] as i128) / 2) as i64;
+        }
+        let mut widest_sq = 0.0f64;
+        for (q, r) in pos.iter().zip(&self.reference[..pos.len()]) {
+            let mut d_sq = 0.0;
+            for a in 0..D {
+                let d = Torus::offset(q[a], r[a]).wrapping_sub(centre[a]) as f64 * unit;
+                d_sq += d * d;
+            }
+            widest_sq = if d_sq > widest_sq { d_sq } else { widest_sq };
+        }
+        4.0 * widest_sq < self.held_skin * self.held_skin * 0.999
+    }
+
+    /// The half-diagonal bound of [`covers`](Self::covers).
+    fn covers_by_box(&self, lo: [i64; D], hi: [i64; D], unit: f64) -> bool {
         let mut half_diag_sq = 0.0;
         for a in 0..D {
             let half = ((hi[a] as i128 - lo[a] as i128) as f64) * 0.5 * unit;

@@ -267,8 +267,10 @@ pub struct Counts {
 }
 
 impl Counts {
+    /// The sum, saturating: counts from huge area fractions or boxes do not overflow (they
+    /// exceed every capacity instead).
     pub const fn total(&self) -> usize {
-        self.large + self.small
+        self.large.saturating_add(self.small)
     }
 }
 

@@ -171,7 +171,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut lo = [0i64; D];
         let mut hi = [0i64; D];
         for iteration in 0..=max_iterations {
-            if !self.nbr.covers(lo, hi, self.torus.unit) {
+            if !self.nbr.covers(lo, hi, self.torus.unit, &self.pos[..n]) {
                 if let Err(particle) = self.nbr.build(
                     &self.pos[..n],
                     &self.species[..n],

@@ -20,8 +20,8 @@
 //! | end - 8 | 8 | FNV-1a 64 of every byte before it (u64) |
 //!
 //! A restore checks everything (length, magic, version, dimension, capacity, checksum,
-//! parameters, species codes) before it writes anything, so a refused snapshot leaves the
-//! system as it was.
+//! parameters, species codes, finite velocities and forces) before it writes anything, so a
+//! refused snapshot leaves the system as it was.
 
 use crate::error::{Error, SnapshotError};
 use crate::hash::Fnv1a;
@@ -133,6 +133,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut r = Reader { buf, at: HEADER };
         let codes = &buf[HEADER..HEADER + n];
         if codes.iter().any(|&c| c > 1) {
+            return Err(SnapshotError::Invalid.into());
+        }
+        // Velocities and carried forces must be finite, as in every state a system steps.
+        let mut state = Reader {
+            buf,
+            at: HEADER + n + 8 * D * n,
+        };
+        if (0..2 * D * n).any(|_| !state.f64().is_finite()) {
             return Err(SnapshotError::Invalid.into());
         }
         r.at += n;

@@ -376,7 +376,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         for remaining in (0..steps).rev() {
             // Wrapping: a loaded step count may be anything (same bits in every profile).
             self.step = self.step.wrapping_add(1);
-            if self.len > 0 && !self.nbr.covers(moved.0, moved.1, self.torus.unit) {
+            let n = self.len;
+            if n > 0
+                && !self
+                    .nbr
+                    .covers(moved.0, moved.1, self.torus.unit, &self.pos[..n])
+            {
                 self.rebuild()?;
             }
             self.compute_forces()?;
