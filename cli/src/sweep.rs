@@ -418,10 +418,25 @@ pub fn command(a: &SweepArgs) -> Result<(), Failure> {
             ))
         }
     };
-    if a.model.rho_l.is_some() && spec.axes.iter().any(|n| n == "rho_l")
-        || a.model.mu_l.is_some() && spec.axes.iter().any(|n| n == "mu_l")
-    {
-        eprintln!("note: a flag also swept as an axis is overridden by the axis values");
+    let m = &a.model;
+    let given = [
+        ("rho_l", m.rho_l.is_some()),
+        ("rho_s", m.rho_s.is_some()),
+        ("n_l", m.n_l.is_some()),
+        ("n_s", m.n_s.is_some()),
+        ("mu_l", m.mu_l.is_some()),
+        ("mu_s", m.mu_s.is_some()),
+        ("w", m.w.is_some()),
+        ("dt", m.dt.is_some()),
+        ("t_end", m.t_end.is_some()),
+    ];
+    for (name, set) in given {
+        if set && spec.axes.iter().any(|n| n == name) {
+            eprintln!(
+                "note: --{} is also a sweep axis; the axis values win",
+                name.replace('_', "-")
+            );
+        }
     }
     spec.save_states |= a.save_states;
     if spec.points.is_empty() {
@@ -1095,4 +1110,50 @@ pub fn map_figure(a: &MapArgs) -> Result<(Figure, Value), Failure> {
         }),
         value,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_values_parse_to_clean_numbers() {
+        let v = parse_values("0.05:0.8:0.05").unwrap();
+        assert_eq!(v.len(), 16);
+        assert_eq!(v[2], 0.15);
+        assert_eq!(v[15], 0.8);
+        let v = parse_values("log:0.01:10:13").unwrap();
+        assert_eq!((v.len(), v[0], v[4], v[12]), (13, 0.01, 0.1, 10.0));
+        assert_eq!(parse_values("1,2.5,4").unwrap(), vec![1.0, 2.5, 4.0]);
+        assert!(parse_values("1:0:1").is_err());
+        assert!(parse_values("log:0:1:3").is_err());
+    }
+
+    #[test]
+    fn the_paper_grids_have_their_sizes() {
+        let mut base = Setup::paper(2);
+        assert_eq!(preset(Preset::Fig2, &mut base).points.len(), 136);
+        assert_eq!(preset(Preset::Fig3, &mut base).points.len(), 169);
+        assert_eq!((base.rho_l, base.rho_s), (Some(0.25), Some(0.30)));
+        let mut base = Setup::paper(1);
+        assert_eq!(preset(Preset::Fig6, &mut base).points.len(), 19 * 17);
+        assert_eq!(preset(Preset::Fig1, &mut base).points.len(), 4);
+    }
+
+    #[test]
+    fn derived_seeds_are_fixed_functions_of_the_point() {
+        // Changing this changes every sweep's results: only with a new seed-format tag.
+        assert_eq!(
+            derived_seed(1, "rho_l=0.1_rho_s=0.1"),
+            1_210_545_809_048_691_599
+        );
+        assert_ne!(
+            derived_seed(2, "rho_l=0.1_rho_s=0.1"),
+            derived_seed(1, "rho_l=0.1_rho_s=0.1")
+        );
+        assert_eq!(
+            point_key(&["rho_l".into(), "rho_s".into()], &[0.25, 0.3]),
+            "rho_l=0.25_rho_s=0.3"
+        );
+    }
 }
