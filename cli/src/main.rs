@@ -84,6 +84,8 @@ enum PlotCommand {
     Map(sweep::MapArgs),
     /// Phi(t) (or the 1D L spacing) of one or more runs, with snapshot panels (Fig. 4).
     Series(run::SeriesArgs),
+    /// The final states of a sweep run with --save-states, side by side (Fig. 1).
+    States(sweep::StatesArgs),
 }
 
 fn main() -> ExitCode {
@@ -95,6 +97,7 @@ fn main() -> ExitCode {
         Command::Plot(p) => match p.what {
             PlotCommand::Map(a) => sweep::map_command(&a),
             PlotCommand::Series(a) => run::series_command(&a),
+            PlotCommand::States(a) => sweep::states_command(&a),
         },
         Command::Paper(a) => paper::command(&a),
     };

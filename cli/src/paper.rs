@@ -12,9 +12,9 @@ use clap::Args;
 use serde::Serialize;
 
 use crate::files::{read_json, write_json};
-use crate::plot::{Figure, Format};
+use crate::plot::Format;
 use crate::progress::{clock, Style};
-use crate::run::{execute, read_snapshot_csv, snapshot_of, RunSummary, SeriesArgs};
+use crate::run::{execute, RunSummary, SeriesArgs};
 use crate::setup::Setup;
 use crate::sweep::{self, GridSpec, MapArgs, Preset, SweepOptions, Value};
 use crate::Failure;
@@ -221,7 +221,10 @@ pub fn command(a: &PaperArgs) -> Result<(), Failure> {
         )?;
         let mut files = Vec::new();
         match preset {
-            Preset::Fig1 => files.extend(fig1(spec, base, &dir, &a.out.join("fig1"), &a.format)?),
+            Preset::Fig1 => {
+                let fig = sweep::states_figure(&dir, 2)?;
+                files.extend(fig.save(&a.out.join("fig1"), &a.format)?);
+            }
             Preset::Fig2 | Preset::Fig3 => {
                 files.extend(map(&dir, None, &a.out.join(&name), &a.format)?);
             }
@@ -312,42 +315,5 @@ fn map(
         format: formats.to_vec(),
         title: None,
     })?;
-    fig.save(out, formats)
-}
-
-/// Fig. 1: the final states of the four typical points, 2 x 2.
-fn fig1(
-    spec: &GridSpec,
-    base: &Setup,
-    dir: &Path,
-    out: &Path,
-    formats: &[Format],
-) -> Result<Vec<PathBuf>, Failure> {
-    let names = [
-        "(a) no stripes",
-        "(b) perpendicular stripes",
-        "(c) parallel stripes",
-        "(d) crossed stripes",
-    ];
-    let mut panels = Vec::new();
-    for (i, pt) in spec.points.iter().enumerate() {
-        let (key, setup) = sweep::point_setup(spec, base, pt)?;
-        let particles = read_snapshot_csv(&dir.join("states").join(format!("{key}.csv")))?;
-        let title = format!(
-            "{} ({}, {})",
-            names.get(i).copied().unwrap_or(""),
-            crate::plot::fmt_num(pt[0]),
-            crate::plot::fmt_num(pt[1])
-        );
-        panels.push(snapshot_of(&setup, &particles, title));
-    }
-    let fig = Figure::Panels {
-        title: format!(
-            "Final states (ρ_L, ρ_S) at t = {} s, W = {} cm",
-            base.t_end, base.w
-        ),
-        panels,
-        columns: 2,
-    };
     fig.save(out, formats)
 }

@@ -238,7 +238,9 @@ fn draw_snapshot<DB: DrawingBackend>(
     let (aw, ah) = (aw as f64, ah as f64);
     let title_h = 34.0;
     let foot_h = 56.0;
-    let margin = 14.0;
+    // Wide enough that the periodic copies of edge particles, which reach up to one
+    // diameter past the tray, stay inside this area (neighbouring panels are not masked).
+    let margin = (s.d_l.max(s.d_s) * (aw - 28.0) / s.w + 3.0).max(14.0);
     let tray_w;
     let tray_h;
     if s.dimension == 1 {

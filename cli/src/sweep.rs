@@ -1112,6 +1112,88 @@ pub fn map_figure(a: &MapArgs) -> Result<(Figure, Value), Failure> {
     ))
 }
 
+#[derive(Args, Debug, Clone)]
+pub struct StatesArgs {
+    /// Sweep folder run with --save-states (e.g. --grid fig1)
+    pub sweep: PathBuf,
+    /// Panels per row
+    #[arg(long, default_value_t = 2)]
+    pub columns: usize,
+    /// Output file without extension [default: <sweep>/states]
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    #[arg(long, value_delimiter = ',', default_value = "png,svg")]
+    pub format: Vec<Format>,
+}
+
+pub fn states_command(a: &StatesArgs) -> Result<(), Failure> {
+    if a.columns == 0 {
+        return Err(Failure::Usage("--columns must be at least 1".into()));
+    }
+    let fig = states_figure(&a.sweep, a.columns)?;
+    let base = a.out.clone().unwrap_or_else(|| a.sweep.join("states"));
+    for p in fig.save(&base, &a.format)? {
+        println!("{}", p.display());
+    }
+    Ok(())
+}
+
+/// The final states of a sweep's points side by side (Fig. 1 for `--grid fig1`).
+pub fn states_figure(dir: &Path, columns: usize) -> Result<Figure, Failure> {
+    let m: Manifest = read_json(&dir.join("sweep.json"))?;
+    if !m.save_states {
+        return Err(Failure::Usage(format!(
+            "{} was run without --save-states: it has no final states to draw",
+            dir.display()
+        )));
+    }
+    let fig1 = m.grid.starts_with("fig1");
+    let names = [
+        "(a) no stripes",
+        "(b) perpendicular stripes",
+        "(c) parallel stripes",
+        "(d) crossed stripes",
+    ];
+    let spec = spec_of(&m);
+    let mut panels = Vec::new();
+    for (i, pt) in spec.points.iter().enumerate() {
+        let (key, setup) = point_setup(&spec, &m.base, pt)?;
+        let path = dir.join("states").join(format!("{key}.csv"));
+        if !path.exists() {
+            continue;
+        }
+        let particles = crate::run::read_snapshot_csv(&path)?;
+        let values: Vec<String> = pt.iter().map(|v| crate::plot::fmt_num(*v)).collect();
+        let title = if fig1 {
+            format!(
+                "{} ({})",
+                names.get(i).copied().unwrap_or(""),
+                values.join(", ")
+            )
+        } else {
+            key.replace('_', " ")
+                .replace(" l=", "_l=")
+                .replace(" s=", "_s=")
+        };
+        panels.push(crate::run::snapshot_of(&setup, &particles, title));
+    }
+    if panels.is_empty() {
+        return Err(Failure::Usage(format!(
+            "{} has no finished states yet",
+            dir.display()
+        )));
+    }
+    let axes = if fig1 { "(ρ_L, ρ_S) " } else { "" };
+    Ok(Figure::Panels {
+        title: format!(
+            "Final states {axes}at t = {} s, W = {} cm",
+            m.base.t_end, m.base.w
+        ),
+        panels,
+        columns,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -361,3 +361,38 @@ fn a_1d_sweep_reports_blocks_that_do_not_fit() {
     ok(&["plot", "map", o, "--value", "msd", "--format", "png"]);
     assert!(is_png(&out.join("map_msd.png")));
 }
+
+#[test]
+fn an_explicit_point_list_saves_states_and_draws_them() {
+    let dir = scratch("states");
+    let out = dir.join("two");
+    let o = out.to_str().unwrap();
+    ok(&[
+        "sweep",
+        "--w",
+        "8",
+        "--cells",
+        "8",
+        "--t-end",
+        "0.1",
+        "--point",
+        "rho_l=0.3,rho_s=0.25",
+        "--point",
+        "rho_l=0.1,rho_s=0.4",
+        "--save-states",
+        "--quiet",
+        "--out",
+        o,
+    ]);
+    let state = fs::read_to_string(out.join("states/rho_l=0.3_rho_s=0.25.csv")).unwrap();
+    assert!(state.starts_with("species,x_cm,y_cm\n"));
+    assert_eq!(state.lines().count(), 1 + 24 + 81);
+    ok(&["plot", "states", o, "--format", "png"]);
+    assert!(is_png(&out.join("states.png")));
+    // A sweep without states says so.
+    let bare = dir.join("bare");
+    run_sweep(&bare, &[]);
+    let r = shaketray(&["plot", "states", bare.to_str().unwrap()]);
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("without --save-states"));
+}
