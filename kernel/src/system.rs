@@ -434,13 +434,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
         if !finite {
             // The closing kick of the step just computed went wrong.
-            let particle = (0..n)
-                .find(|&i| !self.vel[i].iter().all(|v| v.is_finite()))
-                .unwrap_or(0);
-            return Err(Error::NonFinite {
-                step: self.step,
-                particle,
-            });
+            return Err(self.non_finite());
         }
         if runaway {
             // A longer move could carry a pair through each other between two steps.
@@ -470,15 +464,21 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             }
         }
         if !finite {
-            let particle = (0..n)
-                .find(|&i| !self.vel[i].iter().all(|v| v.is_finite()))
-                .unwrap_or(0);
-            return Err(Error::NonFinite {
-                step: self.step,
-                particle,
-            });
+            return Err(self.non_finite());
         }
         Ok(())
+    }
+
+    /// The error for a step whose half kick left a non-finite velocity: the first such
+    /// particle.
+    fn non_finite(&self) -> Error {
+        let particle = (0..self.len)
+            .find(|&i| !self.vel[i].iter().all(|v| v.is_finite()))
+            .unwrap_or(0);
+        Error::NonFinite {
+            step: self.step,
+            particle,
+        }
     }
 
     /// Forces of Eq. 2 at the current coordinates, velocities and step count.
