@@ -227,6 +227,12 @@ pub fn restore_checked<const D: usize, const N: usize, const G: usize, const P: 
     let before = observe(sys);
     let result = sys.restore_snapshot(buf);
     match result {
+        Err(Error::Crowded { .. }) => {
+            // Documented: the contacts overflow P, seen only once loaded; left empty.
+            assert!(!sys.is_ready());
+            assert_eq!(sys.len(), 0);
+            assert_eq!(sys.step(1), Err(Error::NotReady));
+        }
         Err(e) => {
             assert!(
                 matches!(e, Error::Snapshot(_)),

@@ -21,7 +21,9 @@
 //!
 //! A restore checks everything (length, magic, version, dimension, capacity, checksum,
 //! parameters, species codes, finite velocities and forces) before it writes anything, so a
-//! refused snapshot leaves the system as it was.
+//! refused snapshot leaves the system as it was. The one exception is [`Error::Crowded`]:
+//! the particles in contact overflow this system's pair capacity P, which shows only once
+//! the state is loaded; the system is then left empty and not ready.
 
 use crate::error::{Error, SnapshotError};
 use crate::hash::Fnv1a;
@@ -126,7 +128,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     }
 
     /// Restore a state written by [`write_snapshot`](Self::write_snapshot). Stepping on
-    /// is bit-identical to never having stopped. On any error nothing is changed.
+    /// is bit-identical to never having stopped. On any [`Error::Snapshot`] nothing is
+    /// changed; on [`Error::Crowded`] (the contacts overflow the pair capacity P, seen only
+    /// once loaded) the system is left empty and not ready.
     pub fn restore_snapshot(&mut self, buf: &[u8]) -> Result<(), Error> {
         let header = decode_header::<D, N>(buf)?;
         let n = header.len;
