@@ -183,27 +183,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         let n = pos.len();
         let side = self.grid_side(torus.side, max_reach + skin);
         self.cells_per_side = side;
-        let cells = side.pow(D as u32);
         // Counting sort of the particles by cell: afterwards `order` lists them cell by
         // cell (ascending index within a cell) and `cell_head[c]` is the end of cell c in it.
-        for head in self.cell_head[..cells].iter_mut() {
-            *head = 0;
-        }
-        for (i, q) in pos.iter().enumerate() {
-            let c = cell_of(q, side);
-            self.row_end[i] = c as u32; // scratch: rows are rebuilt below
-            self.cell_head[c] += 1;
-        }
-        let mut sum = 0u32;
-        for head in self.cell_head[..cells].iter_mut() {
-            let count = *head;
-            *head = sum;
-            sum += count;
-        }
+        self.sort_by_cell(pos, side);
         for i in 0..n {
-            let c = self.row_end[i] as usize;
-            self.cell_next[self.cell_head[c] as usize] = i as u32;
-            self.cell_head[c] += 1;
+            self.cell_next[self.row_end[i] as usize] = i as u32; // row_end: scratch until rebuilt
         }
         let mut cutoff_sq = [[0.0; 2]; 2];
         for a in 0..2 {
@@ -301,26 +285,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         }
         let cap = if D == 1 { G } else { isqrt(G) };
         let side = side.clamp(1, cap.max(1));
-        let cells = side.pow(D as u32);
-        for head in self.cell_head[..cells].iter_mut() {
-            *head = 0;
-        }
-        for q in pos.iter() {
-            self.cell_head[cell_of(q, side)] += 1;
-        }
-        let mut sum = 0u32;
-        for head in self.cell_head[..cells].iter_mut() {
-            let count = *head;
-            *head = sum;
-            sum += count;
-        }
+        self.sort_by_cell(pos, side);
         // dest[i]: the new index of particle i.
         let dest = &mut self.row_end;
-        for (i, q) in pos.iter().enumerate() {
-            let c = cell_of(q, side);
-            dest[i] = self.cell_head[c];
-            self.cell_head[c] += 1;
-        }
         // Apply the permutation cycle by cycle, marking each visited slot.
         for start in 0..n {
             if dest[start] & DONE != 0 {
@@ -340,6 +307,32 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             }
         }
         self.invalidate();
+    }
+
+    /// Counting sort by cell on a grid of `side`^D cells: afterwards `row_end[i]` is particle
+    /// i's slot in cell order (cells ascending, indices ascending within a cell) and
+    /// `cell_head[c]` is the end of cell c's run of slots.
+    fn sort_by_cell(&mut self, pos: &[[u64; D]], side: usize) {
+        let cells = side.pow(D as u32);
+        for head in self.cell_head[..cells].iter_mut() {
+            *head = 0;
+        }
+        for (i, q) in pos.iter().enumerate() {
+            let c = cell_of(q, side);
+            self.row_end[i] = c as u32;
+            self.cell_head[c] += 1;
+        }
+        let mut sum = 0u32;
+        for head in self.cell_head[..cells].iter_mut() {
+            let count = *head;
+            *head = sum;
+            sum += count;
+        }
+        for slot in self.row_end[..pos.len()].iter_mut() {
+            let c = *slot as usize;
+            *slot = self.cell_head[c];
+            self.cell_head[c] += 1;
+        }
     }
 
     /// Cells per side: as many as fit with each cell at least `cutoff` wide, within the
