@@ -9,7 +9,7 @@
 //! - [`params`]: Table 1 defaults and validation; [`contact`]: Eq. 1 (gamma_ij) and Eqs. 3-4
 //!   (contact force); [`tray`]: Eq. 5; [`system`]: Eq. 2 and the integrator;
 //!   [`torus`]: fixed-point periodic space; [`neighbours`]: cell and Verlet lists;
-//!   [`placement`]: the random initial state; [`observables`]: Eqs. 6-8;
+//!   [`placement`]: the random initial state; [`observables`]: Eqs. 6-7; [`meter`]: Eq. 8;
 //!   [`snapshot`]: the checkpoint format; [`hash`]: the state hash.
 //!
 //! ```
@@ -33,6 +33,7 @@
 pub mod contact;
 pub mod error;
 pub mod hash;
+pub mod meter;
 pub mod neighbours;
 pub mod observables;
 pub mod params;
@@ -44,7 +45,8 @@ pub mod torus;
 pub mod tray;
 
 pub use error::{Error, Field, SnapshotError};
-pub use observables::{order_parameter_of_field, AgglutinationMeter};
+pub use meter::AgglutinationMeter;
+pub use observables::order_parameter_of_field;
 pub use params::{Counts, Params, Species, SpeciesParams};
 pub use placement::{PlacementOptions, PlacementReport};
 pub use system::{Counters, ExplicitState, System};
