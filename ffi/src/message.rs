@@ -123,7 +123,8 @@ pub(crate) fn status_of(e: &Error) -> Status {
             }
             SnapshotError::Version { .. }
             | SnapshotError::Dimension { .. }
-            | SnapshotError::Capacity { .. } => Status::SnapshotIncompatible,
+            | SnapshotError::Capacity { .. }
+            | SnapshotError::Population { .. } => Status::SnapshotIncompatible,
         },
     }
 }

@@ -153,6 +153,9 @@ pub enum SnapshotError {
     Checksum,
     /// The contents decode to an invalid state (bad species, invalid params...).
     Invalid,
+    /// A restored 1D meter follows another number of L particles than the system it
+    /// samples.
+    Population { found: u64, expected: u64 },
 }
 
 impl fmt::Display for SnapshotError {
@@ -178,6 +181,10 @@ impl fmt::Display for SnapshotError {
             ),
             SnapshotError::Checksum => write!(f, "snapshot checksum mismatch (corrupted)"),
             SnapshotError::Invalid => write!(f, "snapshot decodes to an invalid state"),
+            SnapshotError::Population { found, expected } => write!(
+                f,
+                "the restored 1D meter follows {found} large particles, the system has {expected}"
+            ),
         }
     }
 }

@@ -1,9 +1,48 @@
 //! The 1D agglutination measure x_ave^L (Eq. 8) and its MSD, accumulated step by step over
-//! the window [tau, T].
+//! the window [tau, T], and the meter's saved state, so a 1D run can be checkpointed.
+//!
+//! # Saved state
+//!
+//! [`AgglutinationMeter::encode`] writes the meter into a caller buffer and
+//! [`AgglutinationMeter::decode`] reads it back bit-exactly (no allocation; a meter sampled
+//! on after a decode gives the same bits as one that never stopped). Format version 1, all
+//! integers and f64 bit patterns little-endian, r the number of L particles in the
+//! reference (0 before the first sample):
+//!
+//! | offset | size | content |
+//! |---|---|---|
+//! | 0 | 8 | magic `SHKMETER` |
+//! | 8 | 4 | format version (u32, 1) |
+//! | 12 | 8 | first step of the window, round(tau / dt) (u64) |
+//! | 20 | 8 | last step of the window, round(T / dt) (u64) |
+//! | 28 | 8 | samples taken (u64) |
+//! | 36 | 8 | sum of the L spacings sampled (f64) |
+//! | 44 | 8 | sum of the squared displacements sampled (f64) |
+//! | 52 | 8 | r (u64) |
+//! | 60 | 8 r | the reference offsets p_i(tau), cm (f64) |
+//! | end - 8 | 8 | FNV-1a 64 of every byte before it (u64, as in [`crate::snapshot`]) |
+//!
+//! A decode checks, in this order, and answers the first failure as
+//! [`Error::Snapshot`]: length and magic ([`SnapshotError::Truncated`],
+//! [`SnapshotError::BadMagic`]), version ([`SnapshotError::Version`]), r against the
+//! meter's capacity L ([`SnapshotError::Capacity`]), the exact length, the checksum
+//! ([`SnapshotError::Checksum`]), and the contents ([`SnapshotError::Invalid`]: a window
+//! that ends before it starts, more samples than the window has steps, non-finite sums or
+//! offsets, a reference without samples or samples without one). A meter that follows
+//! another number of L particles than the system it samples answers
+//! [`SnapshotError::Population`] from [`AgglutinationMeter::sample`].
 
-use crate::error::{Error, Field};
+use crate::error::{Error, Field, SnapshotError};
+use crate::hash::Fnv1a;
 use crate::params::Species;
 use crate::system::System;
+
+/// Magic of a saved meter state.
+pub const METER_MAGIC: &[u8; 8] = b"SHKMETER";
+/// Version of the saved meter format.
+pub const METER_FORMAT_VERSION: u32 = 1;
+/// Bytes before the reference offsets.
+const HEADER: usize = 60;
 
 /// Running averages over the window [tau, T] for the 1D system: x_ave^L (Eq. 8) and the MSD.
 ///
@@ -17,7 +56,7 @@ use crate::system::System;
 /// displacement at t is (1/N_L) sum_i (p_i(t) - p_i(tau))^2, and the MSD is its mean over
 /// the window: how far the L particles wander relative to the block's centre of mass.
 /// It holds at most `L` L particles.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct AgglutinationMeter<const L: usize> {
     start_step: u64,
     end_step: u64,
@@ -79,6 +118,14 @@ impl<const L: usize> AgglutinationMeter<L> {
         mean /= count as f64;
         let first = first.unwrap_or(0);
         let fill = self.reference.is_empty();
+        if !fill && self.reference.len() != count {
+            // Only a decoded meter can disagree with the system it samples.
+            return Err(SnapshotError::Population {
+                found: self.reference.len() as u64,
+                expected: count as u64,
+            }
+            .into());
+        }
         let mut sq = 0.0;
         let mut k = 0;
         for (q, &s) in coords.iter().zip(species) {
@@ -112,5 +159,333 @@ impl<const L: usize> AgglutinationMeter<L> {
     /// The MSD defined above, cm^2 (None before any sample).
     pub fn msd(&self) -> Option<f64> {
         (self.samples > 0).then(|| self.msd_sum / self.samples as f64)
+    }
+
+    /// Bytes of a saved meter whose reference holds `reference` L particles.
+    pub const fn encoded_size_for(reference: usize) -> usize {
+        HEADER + 8 * reference + 8
+    }
+
+    /// The largest saved state of this meter type (a full reference of L particles): a
+    /// buffer of this size always suffices for [`encode`](Self::encode).
+    pub const fn max_encoded_size() -> usize {
+        Self::encoded_size_for(L)
+    }
+
+    /// Bytes of this meter's saved state.
+    pub fn encoded_size(&self) -> usize {
+        Self::encoded_size_for(self.reference.len())
+    }
+
+    /// Write the meter's state into `buf` (format in the module docs); returns the bytes
+    /// written, [`encoded_size`](Self::encoded_size).
+    pub fn encode(&self, buf: &mut [u8]) -> Result<usize, Error> {
+        let size = self.encoded_size();
+        if buf.len() < size {
+            return Err(Error::BufferTooSmall {
+                needed: size,
+                have: buf.len(),
+            });
+        }
+        let buf = &mut buf[..size];
+        buf[..8].copy_from_slice(METER_MAGIC);
+        buf[8..12].copy_from_slice(&METER_FORMAT_VERSION.to_le_bytes());
+        let words = [
+            self.start_step,
+            self.end_step,
+            self.samples,
+            self.spacing_sum.to_bits(),
+            self.msd_sum.to_bits(),
+            self.reference.len() as u64,
+        ]
+        .into_iter()
+        .chain(self.reference.iter().map(|p| p.to_bits()));
+        for (slot, w) in buf[12..size - 8].chunks_exact_mut(8).zip(words) {
+            slot.copy_from_slice(&w.to_le_bytes());
+        }
+        let mut h = Fnv1a::new();
+        h.bytes(&buf[..size - 8]);
+        buf[size - 8..].copy_from_slice(&h.finish().to_le_bytes());
+        Ok(size)
+    }
+
+    /// Read a state written by [`encode`](Self::encode): the meter continues bit-exactly
+    /// where the saved one stopped. Refuses, with a [`SnapshotError`], anything but a whole,
+    /// intact state of this format version that fits L (see the module docs).
+    pub fn decode(buf: &[u8]) -> Result<Self, Error> {
+        let word = |i: usize| {
+            let at = 12 + 8 * i;
+            let mut w = [0; 8];
+            w.copy_from_slice(&buf[at..at + 8]);
+            u64::from_le_bytes(w)
+        };
+        if buf.len() < 8 {
+            return Err(SnapshotError::Truncated.into());
+        }
+        if &buf[..8] != METER_MAGIC {
+            return Err(SnapshotError::BadMagic.into());
+        }
+        if buf.len() < HEADER + 8 {
+            return Err(SnapshotError::Truncated.into());
+        }
+        let mut version = [0; 4];
+        version.copy_from_slice(&buf[8..12]);
+        let version = u32::from_le_bytes(version);
+        if version != METER_FORMAT_VERSION {
+            return Err(SnapshotError::Version {
+                found: version,
+                expected: METER_FORMAT_VERSION,
+            }
+            .into());
+        }
+        let r = word(5);
+        if r > L as u64 {
+            return Err(SnapshotError::Capacity {
+                found: r,
+                capacity: L as u64,
+            }
+            .into());
+        }
+        let r = r as usize;
+        let size = Self::encoded_size_for(r);
+        if buf.len() < size {
+            return Err(SnapshotError::Truncated.into());
+        }
+        if buf.len() > size {
+            return Err(SnapshotError::Invalid.into());
+        }
+        let mut h = Fnv1a::new();
+        h.bytes(&buf[..size - 8]);
+        let mut stored = [0; 8];
+        stored.copy_from_slice(&buf[size - 8..]);
+        if h.finish() != u64::from_le_bytes(stored) {
+            return Err(SnapshotError::Checksum.into());
+        }
+        let mut reference = heapless::Vec::new();
+        for i in 0..r {
+            // Cannot fail: r <= L was checked.
+            let _ = reference.push(f64::from_bits(word(6 + i)));
+        }
+        let meter = AgglutinationMeter {
+            start_step: word(0),
+            end_step: word(1),
+            samples: word(2),
+            spacing_sum: f64::from_bits(word(3)),
+            msd_sum: f64::from_bits(word(4)),
+            reference,
+        };
+        let window = meter.end_step.checked_sub(meter.start_step);
+        let consistent = window.is_some_and(|w| meter.samples <= w.saturating_add(1))
+            && (meter.samples == 0) == meter.reference.is_empty()
+            && meter.spacing_sum.is_finite()
+            && meter.msd_sum.is_finite()
+            && meter.reference.iter().all(|p| p.is_finite());
+        if !consistent {
+            return Err(SnapshotError::Invalid.into());
+        }
+        Ok(meter)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{AgglutinationMeter, METER_FORMAT_VERSION};
+    use crate::error::{Error, SnapshotError};
+    use crate::hash::Fnv1a;
+    use crate::params::{Counts, Params};
+    use crate::system::System;
+
+    type Line = System<1, 64, 64, 512>;
+    type Meter = AgglutinationMeter<16>;
+
+    /// A 1D block of `large` L and 6 S particles, stepped to `steps`.
+    fn line(large: usize, steps: u64) -> Line {
+        let mut sys = Line::new();
+        sys.init_block(&Params::paper_1d(), Counts { large, small: 6 })
+            .unwrap();
+        sys.step(steps).unwrap();
+        sys
+    }
+
+    /// Window [0.01, 0.03] s: steps 100..=300.
+    fn meter() -> Meter {
+        Meter::new(0.01, 0.03, Params::paper_1d().dt).unwrap()
+    }
+
+    /// Sample every step up to `to`.
+    fn run(sys: &mut Line, meter: &mut Meter, to: u64) {
+        while sys.step_count() < to {
+            sys.step(1).unwrap();
+            meter.sample(sys).unwrap();
+        }
+    }
+
+    fn bits(m: &Meter) -> (u64, u64, u64) {
+        (
+            m.samples(),
+            m.mean_spacing().map_or(0, f64::to_bits),
+            m.msd().map_or(0, f64::to_bits),
+        )
+    }
+
+    /// Rewrite the checksum after editing a saved state.
+    fn reseal(buf: &mut [u8]) {
+        let n = buf.len();
+        let mut h = Fnv1a::new();
+        h.bytes(&buf[..n - 8]);
+        buf[n - 8..].copy_from_slice(&h.finish().to_le_bytes());
+    }
+
+    #[test]
+    fn a_saved_meter_decodes_to_itself() {
+        let mut sys = line(4, 0);
+        let mut m = meter();
+        let mut buf = [0u8; Meter::max_encoded_size()];
+        // Before the window (empty reference), inside it, and after it.
+        for to in [50, 180, 400] {
+            run(&mut sys, &mut m, to);
+            let n = m.encode(&mut buf).unwrap();
+            assert_eq!(n, m.encoded_size());
+            let back = Meter::decode(&buf[..n]).unwrap();
+            assert_eq!(back, m);
+            assert_eq!(bits(&back), bits(&m));
+            let mut again = [0u8; Meter::max_encoded_size()];
+            assert_eq!(back.encode(&mut again).unwrap(), n);
+            assert_eq!(again[..n], buf[..n], "the encoding is canonical");
+        }
+        assert_eq!(m.samples(), 201);
+    }
+
+    #[test]
+    fn sampling_on_after_a_decode_is_bit_identical() {
+        let mut whole_sys = line(4, 0);
+        let mut whole = meter();
+        run(&mut whole_sys, &mut whole, 400);
+
+        // Stop at step 180 (inside the window): save the system and the meter, restore
+        // both into fresh values, and go on.
+        let mut sys = line(4, 0);
+        let mut m = meter();
+        run(&mut sys, &mut m, 180);
+        let mut snap = [0u8; 4096];
+        let len = sys.write_snapshot(&mut snap).unwrap();
+        let mut buf = [0u8; Meter::max_encoded_size()];
+        let n = m.encode(&mut buf).unwrap();
+        drop((sys, m));
+        let mut sys = Line::new();
+        sys.restore_snapshot(&snap[..len]).unwrap();
+        let mut m = Meter::decode(&buf[..n]).unwrap();
+        run(&mut sys, &mut m, 400);
+
+        assert_eq!(bits(&m), bits(&whole));
+        assert_eq!(m, whole);
+        assert_eq!(sys.state_hash(), whole_sys.state_hash());
+    }
+
+    #[test]
+    fn damaged_or_foreign_states_are_refused() {
+        let mut sys = line(4, 0);
+        let mut m = meter();
+        run(&mut sys, &mut m, 180);
+        let mut buf = [0u8; Meter::max_encoded_size()];
+        let n = m.encode(&mut buf).unwrap();
+        let good = &buf[..n];
+        let refused = |b: &[u8]| match Meter::decode(b) {
+            Err(Error::Snapshot(e)) => e,
+            other => panic!("accepted or wrong error: {other:?}"),
+        };
+
+        // Every truncation.
+        for cut in 0..n {
+            assert_eq!(
+                refused(&good[..cut]),
+                SnapshotError::Truncated,
+                "cut at {cut}"
+            );
+        }
+        // A byte too many.
+        let mut long = [0u8; Meter::max_encoded_size() + 1];
+        long[..n].copy_from_slice(good);
+        assert_eq!(refused(&long[..n + 1]), SnapshotError::Invalid);
+        // Every single bit flip is refused; past the framing, by the checksum.
+        for at in 0..n {
+            for bit in 0..8 {
+                let mut b = buf;
+                b[at] ^= 1 << bit;
+                let e = refused(&b[..n]);
+                if at >= 60 || (12..52).contains(&at) {
+                    assert_eq!(e, SnapshotError::Checksum, "byte {at} bit {bit}");
+                }
+            }
+        }
+        // Another version, even with a valid checksum.
+        let mut b = buf;
+        b[8..12].copy_from_slice(&(METER_FORMAT_VERSION + 1).to_le_bytes());
+        reseal(&mut b[..n]);
+        assert_eq!(
+            refused(&b[..n]),
+            SnapshotError::Version {
+                found: METER_FORMAT_VERSION + 1,
+                expected: METER_FORMAT_VERSION
+            }
+        );
+        // Bad magic.
+        let mut b = buf;
+        b[0] = b'X';
+        assert_eq!(refused(&b[..n]), SnapshotError::BadMagic);
+        // A reference longer than the reading meter's capacity.
+        assert_eq!(
+            match AgglutinationMeter::<3>::decode(good) {
+                Err(Error::Snapshot(e)) => e,
+                other => panic!("{other:?}"),
+            },
+            SnapshotError::Capacity {
+                found: 4,
+                capacity: 3
+            }
+        );
+        // Sealed but inconsistent: samples without a reference, a window ending before it
+        // starts, a non-finite sum.
+        let mut empty = [0u8; Meter::max_encoded_size()];
+        let e = meter().encode(&mut empty).unwrap();
+        let mut b = empty;
+        b[28..36].copy_from_slice(&5u64.to_le_bytes());
+        reseal(&mut b[..e]);
+        assert_eq!(refused(&b[..e]), SnapshotError::Invalid);
+        let mut b = buf;
+        b[20..28].copy_from_slice(&10u64.to_le_bytes());
+        reseal(&mut b[..n]);
+        assert_eq!(refused(&b[..n]), SnapshotError::Invalid);
+        let mut b = buf;
+        b[36..44].copy_from_slice(&f64::NAN.to_bits().to_le_bytes());
+        reseal(&mut b[..n]);
+        assert_eq!(refused(&b[..n]), SnapshotError::Invalid);
+        // A buffer too small to encode into.
+        assert_eq!(
+            m.encode(&mut buf[..n - 1]),
+            Err(Error::BufferTooSmall {
+                needed: n,
+                have: n - 1
+            })
+        );
+    }
+
+    #[test]
+    fn a_meter_of_another_population_is_refused_when_sampled() {
+        let mut sys = line(4, 0);
+        let mut m = meter();
+        run(&mut sys, &mut m, 180);
+        let mut buf = [0u8; Meter::max_encoded_size()];
+        let n = m.encode(&mut buf).unwrap();
+        let mut other = Meter::decode(&buf[..n]).unwrap();
+        let five = line(5, 181);
+        assert_eq!(
+            other.sample(&five),
+            Err(Error::Snapshot(SnapshotError::Population {
+                found: 4,
+                expected: 5
+            }))
+        );
+        assert_eq!(other, m, "a refused sample changes nothing");
     }
 }
