@@ -51,6 +51,13 @@ class System {
         check(shaketray_new_area_fractions(&p, rho_l, rho_s, seed, &h));
         return System(h);
     }
+    // An empty system (no state yet) of room for `capacity` particles, e.g. to restore a
+    // snapshot into.
+    static System empty(const shaketray_params &p, size_t capacity) {
+        shaketray_system *h = nullptr;
+        check(shaketray_new(&p, capacity, &h));
+        return System(h);
+    }
     // The 1D block state of n_l L and n_s S particles.
     static System block(const shaketray_params &p, size_t n_l, size_t n_s) {
         shaketray_system *h = nullptr;

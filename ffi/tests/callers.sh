@@ -6,6 +6,9 @@
 #    and the Rust kernel's all equal paper_2d.steps_1000.hash in tests/golden/values.txt;
 #  - ffi/tests/c/abi_test.c (bad input of every kind) and the C and C++ examples run under
 #    valgrind memcheck with zero errors and no leaks;
+#  - a snapshot written after N steps by Rust, C, C++ or Python and restored in a fresh
+#    process by each of them continues to exactly the uninterrupted 2N-step state, in 2D
+#    and 1D (ffi/tests/snapshot_across.sh);
 #  - the Python tests (python/tests) pass.
 # Installs valgrind, numpy and pytest when they are missing.
 set -euo pipefail
@@ -82,6 +85,9 @@ for who in rust c_static c_dynamic cpp python; do
 done
 printf '%-10s %s\n' golden "$golden"
 [ "$status" = 0 ] || { echo "the hashes differ from the golden value" >&2; exit 1; }
+
+sub "snapshots across processes and languages: N + N = 2N"
+bash ffi/tests/snapshot_across.sh
 
 sub "Python tests"
 python3 -m pytest -q python/tests
