@@ -3,7 +3,11 @@
 //! each observation to an [`Observer`].
 //!
 //! The loop's whole state between chunks is the system, the meter and the [`RunLoop`]
-//! accumulators, so a checkpoint is a kernel snapshot plus those few numbers.
+//! accumulators, so a checkpoint ([`Saved`]) is a kernel snapshot, the meter's saved state
+//! and those few numbers. An observer asks for one at any event boundary, after that
+//! step's observations; [`simulate_from`] continues from it bit-exactly. Checkpoints never
+//! move the chunk boundaries (and stepping gives the same bits however the steps are split,
+//! which the tests below check).
 
 use std::time::Instant;
 
@@ -48,6 +52,59 @@ pub trait Observer {
         Ok(())
     }
     fn progress(&mut self, _step: u64, _end: u64) {}
+    /// Once, when the system is built (or restored and checked) and before the first
+    /// observation; `from` is the checkpoint the run continues from.
+    fn start(&mut self, _from: Option<&Saved>) -> Result<(), Failure> {
+        Ok(())
+    }
+    /// Asked at each event boundary before the end, after that step's observations:
+    /// whether to save a checkpoint there.
+    fn checkpoint_due(&mut self, _step: u64) -> bool {
+        false
+    }
+    /// The loop's state at a boundary where [`checkpoint_due`](Self::checkpoint_due) said
+    /// yes.
+    fn checkpoint(&mut self, _saved: &Saved) -> Result<(), Failure> {
+        Ok(())
+    }
+}
+
+/// Everything the run loop needs to continue from an event boundary bit-exactly: its state
+/// after the observations of `step` (which a continued run does not repeat).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Saved {
+    pub step: u64,
+    /// The kernel snapshot (`System::write_snapshot`).
+    pub system: Vec<u8>,
+    /// The 1D meter's saved state (`AgglutinationMeter::encode`); empty in 2D.
+    pub meter: Vec<u8>,
+    /// Snapshot times already taken (an index into the sorted snapshot steps).
+    pub next_snapshot: usize,
+    /// The Phi_av accumulators and the last Phi.
+    pub phi_sum: f64,
+    pub phi_count: u64,
+    pub phi_last: Option<f64>,
+    /// The 2D placement, reported once in the summary.
+    pub placement: Option<PlacementReport>,
+    /// Work counters summed over the segments so far (a restore starts the kernel's at 0).
+    pub neighbour_builds: u64,
+    pub neighbour_fallbacks: u64,
+    pub deepest_overlap_seen: f64,
+    /// Wall time of the segments so far, s.
+    pub wall_time_s: f64,
+}
+
+/// The kernel's counters of this segment on top of those of the segments before.
+fn combined(c: Counters, from: Option<&Saved>) -> Counters {
+    match from {
+        None => c,
+        Some(b) => Counters {
+            neighbour_builds: b.neighbour_builds + c.neighbour_builds,
+            neighbour_fallbacks: b.neighbour_fallbacks + c.neighbour_fallbacks,
+            deepest_overlap_seen: c.deepest_overlap_seen.max(b.deepest_overlap_seen),
+            ..c
+        },
+    }
 }
 
 /// What a finished run reports.
@@ -84,21 +141,108 @@ pub fn simulate(
     snapshot_times: &[f64],
     observer: &mut dyn Observer,
 ) -> Result<Outcome, Failure> {
+    simulate_from(setup, snapshot_times, observer, None)
+}
+
+/// [`simulate`], continuing from a checkpoint of the same setup and snapshot times when
+/// `from` is given.
+pub fn simulate_from(
+    setup: &Setup,
+    snapshot_times: &[f64],
+    observer: &mut dyn Observer,
+    from: Option<&Saved>,
+) -> Result<Outcome, Failure> {
     setup.check()?;
     let params = setup.params()?;
     let counts = setup.counts(&params)?;
     let total = counts.total();
+    let run = Run {
+        setup,
+        params: &params,
+        counts,
+        snapshot_times,
+        from,
+    };
     if setup.dimension == 2 {
         if total <= 8192 {
-            run_2d::<8192, 8192, 65536>(setup, &params, counts, snapshot_times, observer)
+            run_2d::<8192, 8192, 65536>(run, observer)
         } else {
-            run_2d::<65536, 65536, 524288>(setup, &params, counts, snapshot_times, observer)
+            run_2d::<65536, 65536, 524288>(run, observer)
         }
     } else if total <= 256 && counts.large <= 64 {
-        run_1d::<256, 256, 2048, 64>(setup, &params, counts, snapshot_times, observer)
+        run_1d::<256, 256, 2048, 64>(run, observer)
     } else {
-        run_1d::<4096, 4096, 32768, 4096>(setup, &params, counts, snapshot_times, observer)
+        run_1d::<4096, 4096, 32768, 4096>(run, observer)
     }
+}
+
+/// What both run loops start from.
+#[derive(Clone, Copy)]
+struct Run<'a> {
+    setup: &'a Setup,
+    params: &'a Params,
+    counts: Counts,
+    snapshot_times: &'a [f64],
+    from: Option<&'a Saved>,
+}
+
+/// Why a checkpoint cannot continue this run (its checksum was fine, so a bug or a
+/// crafted file).
+fn refused(why: impl std::fmt::Display) -> Failure {
+    Failure::Io(format!("the checkpoint does not continue this run: {why}"))
+}
+
+/// Restore the system of a checkpoint and check that it is this run's.
+fn restore<const D: usize, const N: usize, const G: usize, const P: usize>(
+    sys: &mut System<D, N, G, P>,
+    run: &Run<'_>,
+    saved: &Saved,
+) -> Result<(), Failure> {
+    sys.restore_snapshot(&saved.system)
+        .map_err(|e| refused(format!("kernel snapshot: {e}")))?;
+    if sys.params() != run.params || sys.counts() != run.counts {
+        return Err(refused("other parameters or particle counts"));
+    }
+    if sys.step_count() != saved.step {
+        return Err(refused(format!(
+            "step {} in the snapshot, {} in the checkpoint",
+            sys.step_count(),
+            saved.step
+        )));
+    }
+    Ok(())
+}
+
+/// The loop's state at step `n`, after its observations.
+fn save<const D: usize, const N: usize, const G: usize, const P: usize>(
+    sys: &System<D, N, G, P>,
+    meter: Vec<u8>,
+    lp: &RunLoop,
+    run: &Run<'_>,
+    placement: Option<PlacementReport>,
+    start: Instant,
+) -> Result<Saved, Failure> {
+    let mut system = vec![0; sys.snapshot_size()];
+    sys.write_snapshot(&mut system).map_err(Failure::Kernel)?;
+    let c = combined(sys.counters(), run.from);
+    Ok(Saved {
+        step: sys.step_count(),
+        system,
+        meter,
+        next_snapshot: lp.next_snapshot,
+        phi_sum: lp.phi_sum,
+        phi_count: lp.phi_count,
+        phi_last: lp.phi_last,
+        placement,
+        neighbour_builds: c.neighbour_builds,
+        neighbour_fallbacks: c.neighbour_fallbacks,
+        deepest_overlap_seen: c.deepest_overlap_seen,
+        wall_time_s: wall_time(run.from, start),
+    })
+}
+
+fn wall_time(from: Option<&Saved>, start: Instant) -> f64 {
+    from.map_or(0.0, |s| s.wall_time_s) + start.elapsed().as_secs_f64()
 }
 
 /// A system on the heap without passing through the stack.
@@ -169,6 +313,28 @@ impl RunLoop {
         }
     }
 
+    /// Take over a checkpoint's accumulators, checking that they fit this schedule.
+    fn resume(&mut self, saved: &Saved) -> Result<(), Failure> {
+        let n = saved.step;
+        let k = saved.next_snapshot;
+        let fits = n < self.end
+            && k <= self.snapshots.len()
+            && self.snapshots[..k].iter().all(|&s| s <= n)
+            && self.snapshots[k..].iter().all(|&s| s > n);
+        if !fits {
+            return Err(refused(format!(
+                "step {n} and {k} snapshots taken do not fit a run of {} steps with snapshots at \
+                 steps {:?}",
+                self.end, self.snapshots
+            )));
+        }
+        self.next_snapshot = k;
+        self.phi_sum = saved.phi_sum;
+        self.phi_count = saved.phi_count;
+        self.phi_last = saved.phi_last;
+        Ok(())
+    }
+
     fn add_phi(&mut self, n: u64, phi: f64) {
         if n + self.average_window > self.end {
             self.phi_sum += phi;
@@ -193,45 +359,67 @@ fn particles_of<const D: usize, const N: usize, const G: usize, const P: usize>(
 }
 
 fn run_2d<const N: usize, const G: usize, const P: usize>(
-    setup: &Setup,
-    params: &Params,
-    counts: Counts,
-    snapshot_times: &[f64],
+    run: Run<'_>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, Failure> {
     let start = Instant::now();
+    let setup = run.setup;
     let mut sys = zeroed_system::<2, N, G, P>();
-    let report = sys
-        .init_random(params, counts, setup.seed, &PlacementOptions::default())
-        .map_err(Failure::Kernel)?;
-    observer.placed(counts, Some(&report));
-    let mut lp = RunLoop::new(setup, snapshot_times);
+    let mut lp = RunLoop::new(setup, run.snapshot_times);
+    let report = match run.from {
+        Some(saved) => {
+            restore(&mut *sys, &run, saved)?;
+            lp.resume(saved)?;
+            saved.placement
+        }
+        None => {
+            let report = sys
+                .init_random(
+                    run.params,
+                    run.counts,
+                    setup.seed,
+                    &PlacementOptions::default(),
+                )
+                .map_err(Failure::Kernel)?;
+            observer.placed(run.counts, Some(&report));
+            Some(report)
+        }
+    };
+    observer.start(run.from)?;
     let m = setup.cells;
-    let mut n = 0u64;
+    let mut n = sys.step_count();
+    // A continued run has made the observations of its first step already.
+    let mut observe = run.from.is_none();
     loop {
-        if lp.is_sample(n) {
-            let phi = sys.order_parameter(m).map_err(Failure::Kernel)?;
-            lp.add_phi(n, phi);
-            observer.sample(&Sample::Phi {
-                step: n,
-                t: sys.time(),
-                phi,
-            })?;
+        if observe {
+            if lp.is_sample(n) {
+                let phi = sys.order_parameter(m).map_err(Failure::Kernel)?;
+                lp.add_phi(n, phi);
+                observer.sample(&Sample::Phi {
+                    step: n,
+                    t: sys.time(),
+                    phi,
+                })?;
+            }
+            if lp.take_snapshot(n) {
+                observer.snapshot(sys.time(), &particles_of(&*sys))?;
+            }
         }
-        if lp.take_snapshot(n) {
-            observer.snapshot(sys.time(), &particles_of(&*sys))?;
-        }
+        observe = true;
         observer.progress(n, lp.end);
         if n >= lp.end {
             break;
+        }
+        if observer.checkpoint_due(n) {
+            observer.checkpoint(&save(&*sys, Vec::new(), &lp, &run, report, start)?)?;
         }
         let next = lp.next_event(n);
         sys.step(next - n).map_err(Failure::Kernel)?;
         n = next;
     }
     Ok(Outcome {
-        counts,
-        placement: Some(report),
+        counts: run.counts,
+        placement: report,
         steps: n,
         state_hash: sys.state_hash(),
         phi_av: (lp.phi_count > 0).then(|| lp.phi_sum / lp.phi_count as f64),
@@ -240,48 +428,69 @@ fn run_2d<const N: usize, const G: usize, const P: usize>(
         x_ave: None,
         msd: None,
         window_samples: 0,
-        counters: sys.counters(),
-        wall_time_s: start.elapsed().as_secs_f64(),
+        counters: combined(sys.counters(), run.from),
+        wall_time_s: wall_time(run.from, start),
     })
 }
 
 fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
-    setup: &Setup,
-    params: &Params,
-    counts: Counts,
-    snapshot_times: &[f64],
+    run: Run<'_>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, Failure> {
     let start = Instant::now();
+    let setup = run.setup;
+    let counts = run.counts;
     let mut sys = zeroed_system::<1, N, G, P>();
-    sys.init_block(params, counts).map_err(Failure::Kernel)?;
-    observer.placed(counts, None);
-    let mut meter =
-        AgglutinationMeter::<L>::new(setup.tau, setup.t_end, setup.dt).map_err(Failure::Kernel)?;
+    let mut lp = RunLoop::new(setup, run.snapshot_times);
+    let mut meter = match run.from {
+        Some(saved) => {
+            restore(&mut *sys, &run, saved)?;
+            lp.resume(saved)?;
+            AgglutinationMeter::<L>::decode(&saved.meter)
+                .map_err(|e| refused(format!("1D meter: {e}")))?
+        }
+        None => {
+            sys.init_block(run.params, counts)
+                .map_err(Failure::Kernel)?;
+            observer.placed(counts, None);
+            AgglutinationMeter::<L>::new(setup.tau, setup.t_end, setup.dt)
+                .map_err(Failure::Kernel)?
+        }
+    };
+    observer.start(run.from)?;
     let window_start = (setup.tau / setup.dt).round() as u64;
-    let mut lp = RunLoop::new(setup, snapshot_times);
     let measurable = counts.large >= 2;
-    let mut n = 0u64;
+    let mut n = sys.step_count();
+    // A continued run has made the observations of its first step already.
+    let mut observe = run.from.is_none();
     loop {
-        if measurable {
-            meter.sample(&*sys).map_err(Failure::Kernel)?;
+        if observe {
+            if measurable {
+                meter.sample(&*sys).map_err(Failure::Kernel)?;
+            }
+            if measurable && lp.is_sample(n) {
+                let spacing = sys.large_spacing().map_err(Failure::Kernel)?;
+                observer.sample(&Sample::Line {
+                    step: n,
+                    t: sys.time(),
+                    span: spacing * (counts.large - 1) as f64,
+                    spacing,
+                    x_ave: meter.mean_spacing(),
+                })?;
+            }
+            if lp.take_snapshot(n) {
+                observer.snapshot(sys.time(), &particles_of(&*sys))?;
+            }
         }
-        if measurable && lp.is_sample(n) {
-            let spacing = sys.large_spacing().map_err(Failure::Kernel)?;
-            observer.sample(&Sample::Line {
-                step: n,
-                t: sys.time(),
-                span: spacing * (counts.large - 1) as f64,
-                spacing,
-                x_ave: meter.mean_spacing(),
-            })?;
-        }
-        if lp.take_snapshot(n) {
-            observer.snapshot(sys.time(), &particles_of(&*sys))?;
-        }
+        observe = true;
         observer.progress(n, lp.end);
         if n >= lp.end {
             break;
+        }
+        if observer.checkpoint_due(n) {
+            let mut state = vec![0; meter.encoded_size()];
+            meter.encode(&mut state).map_err(Failure::Kernel)?;
+            observer.checkpoint(&save(&*sys, state, &lp, &run, None, start)?)?;
         }
         // Inside the window the meter needs every step.
         let next = if n + 1 >= window_start {
@@ -303,7 +512,208 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
         x_ave: meter.mean_spacing(),
         msd: meter.msd(),
         window_samples: meter.samples(),
-        counters: sys.counters(),
-        wall_time_s: start.elapsed().as_secs_f64(),
+        counters: combined(sys.counters(), run.from),
+        wall_time_s: wall_time(run.from, start),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny_2d() -> Setup {
+        let mut s = Setup::paper(2);
+        s.w = 8.0;
+        s.cells = 8;
+        s.t_end = 0.3;
+        s
+    }
+
+    fn tiny_1d() -> Setup {
+        let mut s = Setup::paper(1);
+        s.n_l = Some(5);
+        s.n_s = Some(8);
+        s.t_end = 0.3;
+        s.tau = 0.15;
+        s
+    }
+
+    /// Step counts from a fixed SplitMix64 stream, in 1..=max.
+    fn chunks(mut seed: u64, total: u64, max: u64) -> Vec<u64> {
+        let mut out = Vec::new();
+        let mut left = total;
+        while left > 0 {
+            seed = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = seed;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            let k = (z ^ (z >> 31)) % max + 1;
+            let k = k.min(left);
+            out.push(k);
+            left -= k;
+        }
+        out
+    }
+
+    /// One call, random chunks, and random chunks with a snapshot and restore into a new
+    /// system half way: the same bits. The claim checkpoints rest on.
+    fn check_split<const D: usize, const N: usize, const G: usize, const P: usize>(
+        init: impl Fn(&mut System<D, N, G, P>),
+        total: u64,
+    ) {
+        let mut whole = zeroed_system::<D, N, G, P>();
+        init(&mut whole);
+        whole.step(total).unwrap();
+        for seed in [1, 2, 3] {
+            let mut sys = zeroed_system::<D, N, G, P>();
+            init(&mut sys);
+            let plan = chunks(seed, total, 700);
+            let half = plan.len() / 2;
+            for (i, k) in plan.into_iter().enumerate() {
+                if i == half {
+                    let mut buf = vec![0; sys.snapshot_size()];
+                    sys.write_snapshot(&mut buf).unwrap();
+                    sys = zeroed_system::<D, N, G, P>();
+                    sys.restore_snapshot(&buf).unwrap();
+                }
+                sys.step(k).unwrap();
+            }
+            assert_eq!(sys.step_count(), total);
+            assert_eq!(sys.state_hash(), whole.state_hash(), "chunk seed {seed}");
+            assert_eq!(sys.forces(), whole.forces());
+        }
+    }
+
+    #[test]
+    fn stepping_does_not_depend_on_how_the_steps_are_split() {
+        let s2 = tiny_2d();
+        let p2 = s2.params().unwrap();
+        let c2 = s2.counts(&p2).unwrap();
+        check_split::<2, 8192, 8192, 65536>(
+            |sys| {
+                sys.init_random(&p2, c2, 1, &PlacementOptions::default())
+                    .unwrap();
+            },
+            3000,
+        );
+        let s1 = tiny_1d();
+        let p1 = s1.params().unwrap();
+        let c1 = s1.counts(&p1).unwrap();
+        check_split::<1, 256, 256, 2048>(|sys| sys.init_block(&p1, c1).unwrap(), 3000);
+    }
+
+    /// Records every observation, and a checkpoint at every boundary.
+    #[derive(Default)]
+    struct Recorder {
+        log: Vec<String>,
+        saved: Vec<Saved>,
+        save: bool,
+    }
+
+    impl Observer for Recorder {
+        fn sample(&mut self, s: &Sample) -> Result<(), Failure> {
+            self.log.push(match *s {
+                Sample::Phi { step, phi, .. } => format!("{step} {:x}", phi.to_bits()),
+                Sample::Line {
+                    step,
+                    spacing,
+                    x_ave,
+                    ..
+                } => format!(
+                    "{step} {:x} {:?}",
+                    spacing.to_bits(),
+                    x_ave.map(f64::to_bits)
+                ),
+            });
+            Ok(())
+        }
+        fn snapshot(&mut self, t: f64, particles: &[Particle]) -> Result<(), Failure> {
+            self.log.push(format!("snapshot {t} {particles:?}"));
+            Ok(())
+        }
+        fn checkpoint_due(&mut self, _step: u64) -> bool {
+            self.save
+        }
+        fn checkpoint(&mut self, saved: &Saved) -> Result<(), Failure> {
+            self.saved.push(saved.clone());
+            Ok(())
+        }
+    }
+
+    fn results(o: &Outcome) -> String {
+        let c = o.counters;
+        format!(
+            "{} {:x} {:?} {} {:?} {:?} {:?} {} {} {:x} {:x}",
+            o.steps,
+            o.state_hash,
+            o.phi_av.map(f64::to_bits),
+            o.phi_av_samples,
+            o.phi_final.map(f64::to_bits),
+            o.x_ave.map(f64::to_bits),
+            o.msd.map(f64::to_bits),
+            o.window_samples,
+            c.contacts,
+            c.deepest_overlap.to_bits(),
+            c.deepest_overlap_seen.to_bits(),
+        )
+    }
+
+    /// Continuing from any checkpoint gives the observations after it and the outcome of
+    /// the run that never stopped.
+    fn check_resume(setup: &Setup, times: &[f64]) {
+        let mut whole = Recorder {
+            save: true,
+            ..Recorder::default()
+        };
+        let expected = simulate(setup, times, &mut whole).unwrap();
+        assert!(whole.saved.len() > 5, "{} checkpoints", whole.saved.len());
+        let total = whole.log.len();
+        for saved in &whole.saved {
+            let mut rest = Recorder::default();
+            let got = simulate_from(setup, times, &mut rest, Some(saved)).unwrap();
+            assert_eq!(
+                results(&got),
+                results(&expected),
+                "from step {}",
+                saved.step
+            );
+            assert_eq!(
+                rest.log[..],
+                whole.log[total - rest.log.len()..],
+                "from step {}",
+                saved.step
+            );
+            assert_eq!(got.placement, expected.placement);
+        }
+    }
+
+    #[test]
+    fn a_run_continued_from_any_checkpoint_ends_as_the_whole_run() {
+        check_resume(&tiny_2d(), &[0.0, 0.1, 0.3]);
+        let mut s = tiny_1d();
+        s.t_end = 0.2;
+        s.tau = 0.1995;
+        check_resume(&s, &[0.0, 0.1, 0.2]);
+    }
+
+    #[test]
+    fn a_checkpoint_of_another_run_is_refused() {
+        let mut rec = Recorder {
+            save: true,
+            ..Recorder::default()
+        };
+        let setup = tiny_2d();
+        simulate(&setup, &[0.1], &mut rec).unwrap();
+        let saved = rec.saved[1].clone();
+        let mut other = setup.clone();
+        other.mu_l = 0.5;
+        let e = simulate_from(&other, &[0.1], &mut Recorder::default(), Some(&saved));
+        assert!(matches!(e, Err(Failure::Io(m)) if m.contains("other parameters")));
+        // Past the snapshot at step 1000 without having taken it.
+        let mut late = rec.saved[3].clone();
+        assert_eq!((late.step, late.next_snapshot), (1500, 1));
+        late.next_snapshot = 0;
+        let e = simulate_from(&setup, &[0.1], &mut Recorder::default(), Some(&late));
+        assert!(matches!(e, Err(Failure::Io(m)) if m.contains("do not fit")));
+    }
 }
