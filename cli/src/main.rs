@@ -1,13 +1,15 @@
 //! `shaketray`: the command-line front end of the shaketray kernel.
 //!
 //! - `run`: one 2D or 1D simulation; Phi(t) or the L span as CSV, snapshots as PNG, a
-//!   summary JSON.
+//!   summary JSON; a checkpoint every minute, from which `--resume` continues a killed run
+//!   bit-exactly.
 //! - `sweep`: a grid of runs (the paper's Figs. 1, 2, 3, 6 or any grid), in parallel,
 //!   resumable, shardable across machines.
 //! - `merge`: put the points of sharded sweeps run elsewhere into one folder.
 //! - `plot`: heat maps of a sweep, Phi(t) curves with snapshots.
 //! - `paper`: every figure of the paper into one folder.
 
+mod checkpoint;
 mod files;
 mod paper;
 mod plot;
@@ -60,7 +62,7 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// One simulation: Phi(t) (2D) or the L span and x_ave^L (1D) as CSV, snapshots as
-    /// PNG, a summary JSON.
+    /// PNG, a summary JSON; checkpoints, and --resume to continue a killed run.
     Run(run::RunArgs),
     /// A grid of simulations in parallel; finished points are kept and skipped on a rerun.
     Sweep(sweep::SweepArgs),

@@ -1,18 +1,27 @@
 //! `shaketray run` (one simulation) and `shaketray plot series` (its curves).
+//!
+//! A run saves a checkpoint (`checkpoint.bin`, format in [`crate::checkpoint`]) into its
+//! folder every so often, at an event boundary of the run loop; `--resume` cuts the series
+//! CSV back to what the checkpoint covers and continues, so that the folder ends as that of
+//! a run never interrupted (but for the timings and the neighbour-list work counters).
 
 use std::fs;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use clap::Args;
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use shaketray_kernel::hash::Fnv1a;
 use shaketray_kernel::{Counters, Counts, PlacementReport, Species};
 
+use crate::checkpoint::{self, Checkpoint, SeriesMark};
 use crate::files::{create_dir, read_csv, read_json, write_atomic, write_json};
 use crate::plot::{Curve, Figure, Format, Series, Snapshot};
 use crate::progress::{Progress, Style};
 use crate::setup::Setup;
-use crate::simulate::{simulate, Observer, Outcome, Particle, Sample};
+use crate::simulate::{simulate_from, Observer, Outcome, Particle, Sample, Saved};
 use crate::Failure;
 
 /// Every model parameter of MODEL.md and the run protocol; unset flags take the paper's
@@ -180,6 +189,18 @@ pub struct RunArgs {
     /// No progress output
     #[arg(long, short)]
     pub quiet: bool,
+    /// Continue the run in --out from its checkpoint (the other arguments must be the
+    /// same); with no checkpoint there, start from t = 0; a finished run is left as it is
+    #[arg(long)]
+    pub resume: bool,
+    /// Save a checkpoint into --out every this many seconds of wall-clock time, at the next
+    /// sample or snapshot (0: none but those of --checkpoint-every-steps)
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    pub checkpoint_every: f64,
+    /// Also save a checkpoint at the first sample or snapshot (in the 1D window: any step)
+    /// at least N steps after the previous one (deterministic; for tests)
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub checkpoint_every_steps: Option<u64>,
 }
 
 /// The numbers a run or a sweep point ends with (no timings: these must not depend on
@@ -286,7 +307,7 @@ pub struct RunSummary {
     pub snapshots: Vec<SnapshotEntry>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SnapshotEntry {
     pub t: f64,
     pub csv: String,
@@ -316,16 +337,104 @@ impl From<Counters> for CountersJson {
     }
 }
 
-/// Writes the series CSV as it goes, the snapshots as they come, and shows progress.
+/// The series CSV being written, with its length and running FNV-1a hash (what a
+/// checkpoint records of it).
+struct SeriesFile {
+    file: BufWriter<fs::File>,
+    bytes: u64,
+    hash: Fnv1a,
+}
+
+impl SeriesFile {
+    fn line(&mut self, line: &str) -> Result<(), Failure> {
+        let mut b = line.as_bytes().to_vec();
+        b.push(b'\n');
+        self.file
+            .write_all(&b)
+            .map_err(|e| Failure::Io(format!("series CSV: {e}")))?;
+        self.bytes += b.len() as u64;
+        self.hash.bytes(&b);
+        Ok(())
+    }
+
+    /// Everything written so far on the disk.
+    fn sync(&mut self) -> Result<(), Failure> {
+        let io = |e: std::io::Error| Failure::Io(format!("series CSV: {e}"));
+        self.file.flush().map_err(io)?;
+        self.file.get_ref().sync_data().map_err(io)
+    }
+}
+
+/// The part of the series CSV a checkpoint covers, checked: its length, and the hasher
+/// that has read it (to go on hashing what follows).
+struct SeriesPrefix {
+    bytes: u64,
+    hash: Fnv1a,
+}
+
+/// When a run saves checkpoints, and how it starts.
+#[derive(Clone, Debug)]
+pub struct Checkpointing {
+    /// At most this much wall time between checkpoints (None: no clock).
+    pub every: Option<Duration>,
+    /// Also at the first event boundary this many steps after the previous checkpoint.
+    pub every_steps: Option<u64>,
+    pub start: Start,
+}
+
+/// How a run treats what its folder already holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// From t = 0; refused while the folder holds the checkpoint of an unfinished run.
+    Fresh,
+    /// From the folder's checkpoint (same arguments); from t = 0 if there is none; a
+    /// finished run with the same setup is left as it is.
+    Resume,
+    /// From t = 0, removing any checkpoint (for callers that rerun unconditionally).
+    Overwrite,
+}
+
+impl Default for Checkpointing {
+    fn default() -> Self {
+        Checkpointing {
+            every: Some(Duration::from_secs(60)),
+            every_steps: None,
+            start: Start::Overwrite,
+        }
+    }
+}
+
+/// Writes the series CSV as it goes, the snapshots as they come, the checkpoints when due,
+/// and shows progress.
 struct RunWriter<'a> {
     setup: &'a Setup,
     dir: &'a Path,
     formats: &'a [Format],
-    series: BufWriter<fs::File>,
+    series_path: PathBuf,
+    header: &'static str,
+    series: Option<SeriesFile>,
+    /// Set when continuing a checkpoint: the part of the CSV it covers.
+    prefix: Option<SeriesPrefix>,
     snapshots: Vec<SnapshotEntry>,
     progress: Progress,
     note: String,
     style: Style,
+    checkpoints: Checkpointing,
+    arguments: Value,
+    /// The step and the time of the last checkpoint (or of the start).
+    last_checkpoint: (u64, Instant),
+    /// The step of the last look at the clock.
+    last_clock: u64,
+    /// The step this process started from.
+    first_step: u64,
+}
+
+impl RunWriter<'_> {
+    fn series(&mut self) -> Result<&mut SeriesFile, Failure> {
+        self.series
+            .as_mut()
+            .ok_or_else(|| Failure::Io("series CSV written before the run started".into()))
+    }
 }
 
 impl Observer for RunWriter<'_> {
@@ -362,7 +471,7 @@ impl Observer for RunWriter<'_> {
                 format!("{t:.4},{span:.6},{spacing:.6},{x}")
             }
         };
-        writeln!(self.series, "{line}").map_err(|e| Failure::Io(format!("series CSV: {e}")))
+        self.series()?.line(&line)
     }
 
     fn snapshot(&mut self, t: f64, particles: &[Particle]) -> Result<(), Failure> {
@@ -389,7 +498,81 @@ impl Observer for RunWriter<'_> {
 
     fn progress(&mut self, step: u64, end: u64) {
         let note = format!("t = {:.1} s  {}", step as f64 * self.setup.dt, self.note);
-        self.progress.update(step, end, &note);
+        // Counted from where this process started, so that the time left is right.
+        let first = self.first_step.min(step);
+        self.progress.update(step - first, end - first, &note);
+    }
+
+    fn start(&mut self, from: Option<&Saved>) -> Result<(), Failure> {
+        let io = |e: std::io::Error, p: &Path| Failure::Io(format!("{}: {e}", p.display()));
+        let p = &self.series_path;
+        let series = match (from, self.prefix.take()) {
+            (Some(saved), Some(prefix)) => {
+                // Back to what the checkpoint covers: rows written after it are rewritten.
+                let mut f = fs::OpenOptions::new()
+                    .write(true)
+                    .open(p)
+                    .map_err(|e| io(e, p))?;
+                f.set_len(prefix.bytes).map_err(|e| io(e, p))?;
+                f.seek(SeekFrom::End(0)).map_err(|e| io(e, p))?;
+                self.first_step = saved.step;
+                self.last_checkpoint = (saved.step, Instant::now());
+                self.last_clock = saved.step;
+                SeriesFile {
+                    file: BufWriter::new(f),
+                    bytes: prefix.bytes,
+                    hash: prefix.hash,
+                }
+            }
+            (None, None) => {
+                let f = fs::File::create(p).map_err(|e| io(e, p))?;
+                let mut s = SeriesFile {
+                    file: BufWriter::new(f),
+                    bytes: 0,
+                    hash: Fnv1a::new(),
+                };
+                s.line(self.header)?;
+                s
+            }
+            _ => return Err(Failure::Io("a checkpoint without its series CSV".into())),
+        };
+        self.series = Some(series);
+        Ok(())
+    }
+
+    fn checkpoint_due(&mut self, step: u64) -> bool {
+        let (at, when) = self.last_checkpoint;
+        if self.checkpoints.every_steps.is_some_and(|k| step >= at + k) {
+            return true;
+        }
+        // The clock is read at most every 64 steps (1D steps one at a time in its window).
+        match self.checkpoints.every {
+            Some(every) if step >= self.last_clock + 64 => {
+                self.last_clock = step;
+                when.elapsed() >= every
+            }
+            _ => false,
+        }
+    }
+
+    fn checkpoint(&mut self, saved: &Saved) -> Result<(), Failure> {
+        let series = self.series()?;
+        series.sync()?;
+        let mark = SeriesMark {
+            bytes: series.bytes,
+            fnv1a: series.hash.finish(),
+        };
+        let c = Checkpoint {
+            shaketray: env!("CARGO_PKG_VERSION").into(),
+            arguments: self.arguments.clone(),
+            saved: saved.clone(),
+            series: mark,
+            snapshots: self.snapshots.clone(),
+        };
+        checkpoint::write(self.dir, &c, self.setup.dt)?;
+        self.last_checkpoint = (saved.step, Instant::now());
+        self.last_clock = saved.step;
+        Ok(())
     }
 }
 
@@ -459,7 +642,29 @@ fn default_snapshots(s: &Setup) -> Vec<f64> {
 
 pub fn command(a: &RunArgs) -> Result<(), Failure> {
     let setup = a.model.setup(2)?;
-    let summary = execute(&setup, a.snapshots.clone(), &a.out, &a.format, a.quiet)?;
+    if !(a.checkpoint_every.is_finite() && a.checkpoint_every >= 0.0) {
+        return Err(Failure::Usage(format!(
+            "--checkpoint-every = {} must be a number of seconds >= 0",
+            a.checkpoint_every
+        )));
+    }
+    let checkpoints = Checkpointing {
+        every: (a.checkpoint_every > 0.0).then(|| Duration::from_secs_f64(a.checkpoint_every)),
+        every_steps: a.checkpoint_every_steps,
+        start: if a.resume {
+            Start::Resume
+        } else {
+            Start::Fresh
+        },
+    };
+    let summary = execute_with(
+        &setup,
+        a.snapshots.clone(),
+        &a.out,
+        &a.format,
+        a.quiet,
+        &checkpoints,
+    )?;
     let r = &summary.results;
     if setup.dimension == 2 {
         println!(
@@ -491,7 +696,8 @@ pub fn command(a: &RunArgs) -> Result<(), Failure> {
 }
 
 /// Run `setup` into `dir`: the series CSV, snapshots and `summary.json` (written last, so
-/// its presence means the run finished).
+/// its presence means the run finished), with a checkpoint every minute of wall time; any
+/// checkpoint already there is discarded.
 pub fn execute(
     setup: &Setup,
     snapshots: Option<Vec<f64>>,
@@ -499,40 +705,135 @@ pub fn execute(
     formats: &[Format],
     quiet: bool,
 ) -> Result<RunSummary, Failure> {
+    execute_with(
+        setup,
+        snapshots,
+        dir,
+        formats,
+        quiet,
+        &Checkpointing::default(),
+    )
+}
+
+const SUMMARY: &str = "summary.json";
+
+/// [`execute`] with the given checkpoints and start (see [`Start`]). Nothing in `dir` is
+/// changed before a checkpoint to continue from, and the series CSV it covers, are checked.
+pub fn execute_with(
+    setup: &Setup,
+    snapshots: Option<Vec<f64>>,
+    dir: &Path,
+    formats: &[Format],
+    quiet: bool,
+    checkpoints: &Checkpointing,
+) -> Result<RunSummary, Failure> {
     setup.check()?;
     let params = setup.params()?;
     setup.counts(&params)?;
-    create_dir(dir)?;
     let series_name = if setup.dimension == 2 {
         "phi.csv"
     } else {
         "line.csv"
     };
-    let file = fs::File::create(dir.join(series_name))
-        .map_err(|e| Failure::Io(format!("{}: {e}", dir.join(series_name).display())))?;
-    let mut series = BufWriter::new(file);
-    let header = if setup.dimension == 2 {
-        "t_s,phi"
-    } else {
-        "t_s,l_span_cm,l_spacing_cm,x_ave_l_so_far_cm"
-    };
-    writeln!(series, "{header}").map_err(|e| Failure::Io(e.to_string()))?;
+    let series_path = dir.join(series_name);
     let times = snapshots.unwrap_or_else(|| default_snapshots(setup));
+    let format_names: Vec<String> = formats
+        .iter()
+        .map(|f| format!("{f:?}").to_lowercase())
+        .collect();
+    let arguments = checkpoint::arguments(setup, &times, &format_names);
+    let ckpt_path = checkpoint::path(dir);
+
+    let mut from: Option<Checkpoint> = None;
+    let mut prefix = None;
+    match checkpoints.start {
+        Start::Resume => {
+            if let Some(summary) = finished(dir, setup)? {
+                eprintln!(
+                    "{} holds this run, finished (summary.json); nothing to do",
+                    dir.display()
+                );
+                checkpoint::remove(dir)?;
+                return Ok(summary);
+            }
+            match checkpoint::read(dir).map_err(|e| {
+                Failure::Io(format!(
+                    "cannot resume: {e}; nothing was changed (delete the checkpoint to start \
+                     the run over)"
+                ))
+            })? {
+                None => eprintln!("no checkpoint in {}: starting from t = 0", dir.display()),
+                Some(c) => {
+                    check_arguments(&c, &arguments, &ckpt_path)?;
+                    prefix = Some(series_prefix(&series_path, &c.series)?);
+                    check_snapshot_files(dir, &c.snapshots)?;
+                    eprintln!(
+                        "resuming from the checkpoint at t = {} s (step {} of {})",
+                        fmt_t(c.saved.step as f64 * setup.dt),
+                        c.saved.step,
+                        setup.end_step()
+                    );
+                    from = Some(c);
+                }
+            }
+        }
+        Start::Fresh => {
+            if ckpt_path.exists() {
+                let at = match checkpoint::read(dir) {
+                    Ok(Some(c)) => format!(
+                        " (saved at t = {} s of {} s)",
+                        fmt_t(c.saved.step as f64 * setup.dt),
+                        fmt_t(setup.t_end)
+                    ),
+                    _ => String::new(),
+                };
+                return Err(Failure::Usage(format!(
+                    "{} holds the checkpoint of an unfinished run{at}; continue it with \
+                     --resume, or delete {} to start over",
+                    dir.display(),
+                    ckpt_path.display()
+                )));
+            }
+        }
+        Start::Overwrite => {}
+    }
+
+    create_dir(dir)?;
+    if from.is_none() {
+        // A new run: what an earlier one left must not pass for this one's.
+        checkpoint::remove(dir)?;
+        remove_if_present(&dir.join(SUMMARY))?;
+    } else {
+        checkpoint::remove_stale_temporaries(dir);
+    }
     let style = Style::detect(quiet);
     let mut w = RunWriter {
         setup,
         dir,
         formats,
-        series,
-        snapshots: Vec::new(),
+        series_path,
+        header: if setup.dimension == 2 {
+            "t_s,phi"
+        } else {
+            "t_s,l_span_cm,l_spacing_cm,x_ave_l_so_far_cm"
+        },
+        series: None,
+        prefix,
+        snapshots: from
+            .as_ref()
+            .map(|c| c.snapshots.clone())
+            .unwrap_or_default(),
         progress: Progress::new(style, format!("run to T = {} s", setup.t_end)),
         note: String::new(),
         style,
+        checkpoints: checkpoints.clone(),
+        arguments,
+        last_checkpoint: (0, Instant::now()),
+        last_clock: 0,
+        first_step: 0,
     };
-    let outcome = simulate(setup, &times, &mut w)?;
-    w.series
-        .flush()
-        .map_err(|e| Failure::Io(format!("series CSV: {e}")))?;
+    let outcome = simulate_from(setup, &times, &mut w, from.as_ref().map(|c| &c.saved))?;
+    w.series()?.sync()?;
     let summary = RunSummary {
         shaketray: env!("CARGO_PKG_VERSION").into(),
         setup: setup.clone(),
@@ -544,8 +845,116 @@ pub fn execute(
         series: series_name.into(),
         snapshots: w.snapshots,
     };
-    write_json(&dir.join("summary.json"), &summary)?;
+    write_json(&dir.join(SUMMARY), &summary)?;
+    checkpoint::remove(dir)?;
     Ok(summary)
+}
+
+fn remove_if_present(path: &Path) -> Result<(), Failure> {
+    match fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Failure::Io(format!(
+            "cannot remove {}: {e}",
+            path.display()
+        ))),
+    }
+}
+
+/// The summary of a finished run of `setup` in `dir`; refused if it is another run's.
+fn finished(dir: &Path, setup: &Setup) -> Result<Option<RunSummary>, Failure> {
+    let path = dir.join(SUMMARY);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let summary: RunSummary = read_json(&path)?;
+    let args = |s: &Setup| checkpoint::arguments(s, &[], &[]);
+    let diff = checkpoint::differences(&args(&summary.setup), &args(setup));
+    if !diff.is_empty() {
+        return Err(Failure::Usage(format!(
+            "cannot resume: {} holds a finished run with other arguments: {}; use another \
+             --out, or run without --resume to replace it",
+            dir.display(),
+            diff.join(", ")
+        )));
+    }
+    Ok(Some(summary))
+}
+
+/// Refuse a checkpoint written by another version or with other arguments.
+fn check_arguments(c: &Checkpoint, now: &Value, path: &Path) -> Result<(), Failure> {
+    let version = env!("CARGO_PKG_VERSION");
+    if c.shaketray != version {
+        return Err(Failure::Usage(format!(
+            "cannot resume: {} was written by shaketray {}, this is {version}; its run would \
+             not continue bit-exactly (delete it to start over)",
+            path.display(),
+            c.shaketray
+        )));
+    }
+    let diff = checkpoint::differences(&c.arguments, now);
+    if !diff.is_empty() || c.arguments != *now {
+        return Err(Failure::Usage(format!(
+            "cannot resume: {} was written by a run with other arguments: {}; resume with \
+             the same ones, or use another --out for a new run",
+            path.display(),
+            if diff.is_empty() {
+                "(the setups differ)".into()
+            } else {
+                diff.join(", ")
+            }
+        )));
+    }
+    Ok(())
+}
+
+/// Check that the snapshot files a checkpoint lists are still there.
+fn check_snapshot_files(dir: &Path, snapshots: &[SnapshotEntry]) -> Result<(), Failure> {
+    for e in snapshots {
+        for f in std::iter::once(&e.csv).chain(&e.images) {
+            if !dir.join(f).is_file() {
+                return Err(Failure::Io(format!(
+                    "cannot resume: {}, written before the checkpoint, is missing; nothing was \
+                     changed (delete the checkpoint to start the run over)",
+                    dir.join(f).display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Check that the series CSV still starts with what the checkpoint recorded of it.
+fn series_prefix(path: &Path, mark: &SeriesMark) -> Result<SeriesPrefix, Failure> {
+    let bad = |why: String| {
+        Failure::Io(format!(
+            "cannot resume: {} {why}; nothing was changed (delete the checkpoint to start \
+             the run over)",
+            path.display()
+        ))
+    };
+    let mut head = Vec::new();
+    fs::File::open(path)
+        .and_then(|f| f.take(mark.bytes).read_to_end(&mut head))
+        .map_err(|e| bad(format!("cannot be read ({e})")))?;
+    if (head.len() as u64) < mark.bytes {
+        return Err(bad(format!(
+            "holds {} bytes, fewer than the {} the checkpoint covers",
+            head.len(),
+            mark.bytes
+        )));
+    }
+    let mut hash = Fnv1a::new();
+    hash.bytes(&head);
+    if hash.finish() != mark.fnv1a {
+        return Err(bad(
+            "no longer starts with the rows the checkpoint covers".into()
+        ));
+    }
+    Ok(SeriesPrefix {
+        bytes: mark.bytes,
+        hash,
+    })
 }
 
 #[derive(Args, Debug, Clone)]
