@@ -4,7 +4,7 @@ mod common;
 use common::{boxed, Small2D};
 use proptest::prelude::*;
 use shaketray_kernel::hash::Fnv1a;
-use shaketray_kernel::{Counts, ExplicitState, Params, PlacementOptions, Species};
+use shaketray_kernel::{Counts, ExplicitState, Params, PlacementOptions, Species, System};
 
 /// A small, dense 2D system in a W = 8 box with random velocities.
 fn small_system(
@@ -172,6 +172,33 @@ proptest! {
             let (va, vb) = (a.velocities()[i], b.velocities()[i]);
             prop_assert_eq!([va[0].to_bits(), (-va[1]).to_bits()], [vb[0].to_bits(), vb[1].to_bits()]);
         }
+    }
+
+    #[test]
+    fn neighbour_skin_and_pair_storage_do_not_change_results(seed in any::<u64>(), large in 2usize..20, small in 10usize..120) {
+        // The neighbour list and the near list are only supersets of the contacts: a tiny
+        // skin (rebuilt nearly every step), a huge one, and pair storage too small for the
+        // near list (the whole list serves) or even for the list (exact lists) must all give
+        // the bits of the default.
+        let p = small_box_params();
+        let base = small_system(&p, large, small, seed, 30.0);
+        let buf = snapshot(&base);
+        let run = |skin: Option<f64>| {
+            let mut s = boxed::<Small2D>();
+            s.restore_snapshot(&buf).unwrap();
+            if let Some(skin) = skin {
+                s.set_neighbour_skin(skin).unwrap();
+            }
+            s.step(600).unwrap();
+            s.state_hash()
+        };
+        let expected = run(None);
+        prop_assert_eq!(run(Some(1e-3)), expected);
+        prop_assert_eq!(run(Some(3.0)), expected);
+        let mut tight = boxed::<System<2, 512, 1024, 300>>();
+        tight.restore_snapshot(&buf).unwrap();
+        tight.step(600).unwrap();
+        prop_assert_eq!(tight.state_hash(), expected);
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! Neighbour search: a cell list that builds a Verlet list, all in fixed storage.
 //!
 //! The list holds, for each particle i, the partners j > i whose distance was below
-//! `reach_ij + skin` when the list was built, sorted by j. It stays valid while no pair
+//! `reach_ij + skin` when the list was built (tested on the offsets' high halves, so now and
+//! then a pair a few 1e-8 cm further is listed too), sorted by j. It stays valid while no pair
 //! distance can have shrunk by more than the skin; [`Neighbours::covers`] checks that with
 //! a bound that ignores any motion common to all particles (the tray drives everyone
 //! along x), so co-moving particles do not force rebuilds.
@@ -35,12 +36,55 @@ pub struct Neighbours<const D: usize, const N: usize, const G: usize, const P: u
     pub(crate) fallbacks: u64,
     /// Cells per side of the last build.
     pub(crate) cells_per_side: usize,
+    /// The near list: the listed pairs that were within reach + margin when it was last
+    /// filtered, in list order, as the range `near_from..near_to` of the pair storage
+    /// (after the list itself, or the whole list when there is no room).
+    pub(crate) near_from: usize,
+    pub(crate) near_to: usize,
+    /// How much pair distances may still shrink (cm) before the near list must be
+    /// filtered again; not positive: filter before the next use.
+    pub(crate) near_slack: f64,
 }
 
 /// Bits of a particle index in [`Neighbours::owners`]; the two above hold the pair type.
 pub const OWNER_BITS: u32 = 30;
 /// Mask of the particle index in an `owners` entry.
 pub const OWNER_MASK: u32 = (1 << OWNER_BITS) - 1;
+
+/// The per-axis range of the particles' fixed-point displacements since the list was built,
+/// kept in whole blocks of 2^32 units (the offset's high half, which the integrator can
+/// track in f64 lanes). An offset o lies in [block(o), block(o) + 1) blocks, so the range
+/// is a bound, and a tight one: a block is 9e-9 cm at W = 40.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spread<const D: usize> {
+    pub lo: [f64; D],
+    pub hi: [f64; D],
+}
+
+impl<const D: usize> Spread<D> {
+    /// Units per block, halved.
+    const HALF_BLOCK: f64 = 2_147_483_648.0; // 2^31
+
+    /// No displacement seen yet.
+    pub const EMPTY: Spread<D> = Spread {
+        lo: [f64::INFINITY; D],
+        hi: [f64::NEG_INFINITY; D],
+    };
+
+    /// The block of a fixed-point offset: floor(o / 2^32), exact in f64.
+    #[inline(always)]
+    pub fn block(offset: i64) -> f64 {
+        (offset >> 32) as i32 as f64
+    }
+
+    /// Widen the range along axis `a` to hold `offset`.
+    #[inline(always)]
+    pub fn include(&mut self, a: usize, offset: i64) {
+        let b = Self::block(offset);
+        self.lo[a] = if b < self.lo[a] { b } else { self.lo[a] };
+        self.hi[a] = if b > self.hi[a] { b } else { self.hi[a] };
+    }
+}
 
 impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<D, N, G, P> {
     const INDEX_FITS: () = assert!(
@@ -62,16 +106,54 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             builds: 0,
             fallbacks: 0,
             cells_per_side: 0,
+            near_from: 0,
+            near_to: 0,
+            near_slack: 0.0,
         }
     }
 
     /// Forget the list, so the next [`covers`](Self::covers) asks for a rebuild.
     pub fn invalidate(&mut self) {
         self.held_skin = -1.0;
+        self.near_slack = 0.0;
+    }
+
+    /// Filter the near list from the list: the pairs whose offset in blocks (see [`Spread`])
+    /// is within `near_sq[type]` (squared, blocks, by pair type 2 s_i + s_j), which is
+    /// reach + `margin` widened by two blocks. It then holds every pair that can touch until
+    /// pair distances have shrunk by `margin` in all. Without room for it after the list
+    /// the whole list serves.
+    pub fn filter_near(&mut self, pos: &[[u64; D]], near_sq: &[f64; 4], margin: f64) {
+        let pairs = self.pair_count(pos.len());
+        self.near_slack = margin;
+        // The last slot is scratch for the branch-free writes; it must lie past the list.
+        if pairs + 1 >= P {
+            (self.near_from, self.near_to) = (0, pairs);
+            return;
+        }
+        let mut end = pairs;
+        for k in 0..pairs {
+            let (owner, j) = (self.owners[k], self.partners[k]);
+            let i = (owner & OWNER_MASK) as usize;
+            let mut d_sq = 0.0;
+            for a in 0..D {
+                let d = Spread::<D>::block(Torus::offset(pos[i][a], pos[j as usize][a]));
+                d_sq += d * d;
+            }
+            let slot = end.min(P - 1);
+            self.owners[slot] = owner;
+            self.partners[slot] = j;
+            end += (d_sq <= near_sq[(owner >> OWNER_BITS) as usize]) as usize;
+        }
+        if end >= P - 1 {
+            (self.near_from, self.near_to) = (0, pairs);
+        } else {
+            (self.near_from, self.near_to) = (pairs, end);
+        }
     }
 
     /// Whether the list still holds every pair that can be in contact, given the per-axis
-    /// range `[lo, hi]` of each particle's fixed-point displacement since the build and the
+    /// range `spread` of the particles' fixed-point displacements since the build and the
     /// coordinates `pos` now.
     ///
     /// For any common shift u, |d_ij(now) - d_ij(build)| <= |dr_i - u| + |dr_j - u|, so the
@@ -79,16 +161,17 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
     /// box, the box's half-diagonal bounds every |dr_i - u| at no cost; only when that
     /// bound fails is the exact maximum computed (one more pass), which keeps a list
     /// about a third longer.
-    pub fn covers(&self, lo: [i64; D], hi: [i64; D], unit: f64, pos: &[[u64; D]]) -> bool {
+    pub fn covers(&self, spread: &Spread<D>, unit: f64, pos: &[[u64; D]]) -> bool {
         if self.held_skin < 0.0 {
             return false;
         }
-        if self.covers_by_box(lo, hi, unit) {
+        if self.covers_by_box(spread, unit) {
             return true;
         }
+        // Any common shift gives a valid bound; the box centre is a good one.
         let mut centre = [0i64; D];
         for a in 0..D {
-            centre[a] = ((lo[a] as i128 + hi[a] as i128) / 2) as i64;
+            centre[a] = ((spread.lo[a] + spread.hi[a] + 1.0) * Spread::<D>::HALF_BLOCK) as i64;
         }
         let mut widest_sq = 0.0f64;
         for (q, r) in pos.iter().zip(&self.reference[..pos.len()]) {
@@ -103,14 +186,21 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
     }
 
     /// The half-diagonal bound of [`covers`](Self::covers).
-    fn covers_by_box(&self, lo: [i64; D], hi: [i64; D], unit: f64) -> bool {
+    fn covers_by_box(&self, spread: &Spread<D>, unit: f64) -> bool {
         let mut half_diag_sq = 0.0;
         for a in 0..D {
-            let half = ((hi[a] as i128 - lo[a] as i128) as f64) * 0.5 * unit;
+            // The offsets lie in [lo, hi + 1) blocks.
+            let half = (spread.hi[a] - spread.lo[a] + 1.0) * Spread::<D>::HALF_BLOCK * unit;
             half_diag_sq += half * half;
         }
-        // 2 |dr - u| <= skin, with a margin far above round-off.
+        // 2 |dr - u| <= skin, with a margin far above round-off (NaN for an empty spread:
+        // false, so the exact pass decides).
         4.0 * half_diag_sq < self.held_skin * self.held_skin * 0.999
+    }
+
+    /// Skin of the list now held, cm (0 after an overflow fallback, negative if none).
+    pub fn held_skin(&self) -> f64 {
+        self.held_skin
     }
 
     /// Number of listed pairs.
@@ -158,6 +248,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         skin: f64,
     ) -> Result<usize, usize> {
         self.builds += 1;
+        // The near list is filtered from this list, so it goes with it.
+        self.near_slack = 0.0;
         match self.try_build(pos, species, torus, laws, max_reach, skin) {
             Ok(pairs) => Ok(pairs),
             Err(_) => {
@@ -181,7 +273,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         skin: f64,
     ) -> Result<usize, usize> {
         let n = pos.len();
-        let side = self.grid_side(torus.side, max_reach + skin);
+        // Cells half a cutoff wide, searched two cells out, cover the cutoff with less area
+        // than cells a cutoff wide searched one out (a 2.5 x 2.5 instead of a 3 x 3 cutoff
+        // square, about 30% fewer candidates), as long as the grid has five cells a side.
+        let cutoff = max_reach + skin;
+        let (side, reach) = match self.grid_side(torus.side, 0.5 * cutoff) {
+            fine if fine >= 5 => (fine, 2),
+            _ => (self.grid_side(torus.side, cutoff), 1),
+        };
         self.cells_per_side = side;
         // Counting sort of the particles by cell: afterwards `order` lists them cell by
         // cell (ascending index within a cell) and `cell_head[c]` is the end of cell c in it.
@@ -189,71 +288,77 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         for i in 0..n {
             self.cell_next[self.row_end[i] as usize] = i as u32; // row_end: scratch until rebuilt
         }
+        // Squared cutoffs in blocks of 2^32 units (see `Spread`), widened by two blocks:
+        // the test on the offsets' high halves then keeps every pair within reach + skin
+        // (and now and then one a few 1e-8 cm further, which is harmless).
+        let blocks_per_cm = torus.per_cm * (1.0 / 4_294_967_296.0);
         let mut cutoff_sq = [[0.0; 2]; 2];
         for a in 0..2 {
             for b in 0..2 {
-                // In fixed-point units, to compare with squared unit offsets directly.
-                let r = (laws[a][b].reach + skin) * torus.per_cm;
+                let r = (laws[a][b].reach + skin) * blocks_per_cm + 2.0;
                 cutoff_sq[a][b] = r * r;
             }
         }
-        // Distinct neighbouring-cell offsets along one axis (a grid of 1 or 2 cells per side
+        // Distinct neighbouring-cell offsets along one axis, -reach..=reach (a small grid
         // must not visit the same cell twice).
-        let stencil: &[usize] = match side {
-            1 => &[0],
-            2 => &[0, 1],
-            _ => &[side - 1, 0, 1],
+        let offsets: &[usize] = match (side, reach) {
+            (1, _) => &[0],
+            (2, _) => &[0, 1],
+            (_, 1) => &[side - 1, 0, 1],
+            _ => &[side - 2, side - 1, 0, 1, 2],
         };
         let wrap = |c: usize| if c >= side { c - side } else { c };
         let order = &self.cell_next;
         let heads = &self.cell_head;
+        // The run of sorted slots of cells first..=last (consecutive in the sorted order).
+        let run_of = |first: usize, last: usize| {
+            let from = if first == 0 {
+                0
+            } else {
+                heads[first - 1] as usize
+            };
+            (from, heads[last] as usize)
+        };
         let mut end = 0usize;
         for i in 0..n {
             let qi = pos[i];
-            let si = species[i] as usize;
+            let si = (species[i] & 1) as usize;
             let start = end;
-            let partners = &mut self.partners;
-            // Cells first..=last (consecutive in the sorted order) as one run.
-            let mut visit = |first: usize, last: usize| {
-                let from = if first == 0 {
+            // The stencil's cells as at most 25 runs; along x the cells of a stencil row
+            // are one run unless the row wraps.
+            let mut runs = [(0usize, 0usize); 25];
+            let mut count = 0;
+            let hx = Torus::bin(qi[0], side);
+            let rows = if D == 1 { 1 } else { offsets.len() };
+            let whole_row = offsets.len() == 2 * reach + 1 && hx >= reach && hx + reach < side;
+            for r in 0..rows {
+                let row = if D == 1 {
                     0
                 } else {
-                    heads[first - 1] as usize
+                    side * wrap(Torus::bin(qi[D - 1], side) + offsets[r])
                 };
-                let run = &order[from..heads[last] as usize];
-                // Branch-free: every candidate is written, and kept only if it is a
-                // partner j > i within the cutoff (the tests are as good as random).
-                for &j in run {
-                    let ju = j as usize;
-                    let mut d_sq = 0.0;
-                    for a in 0..D {
-                        let d = Torus::offset(qi[a], pos[ju][a]) as f64;
-                        d_sq += d * d;
-                    }
-                    let keep = (ju > i) & (d_sq < cutoff_sq[si][species[ju] as usize]);
-                    partners[end.min(P - 1)] = j;
-                    end += keep as usize;
-                }
-            };
-            let hx = Torus::bin(qi[0], side);
-            // Along x the three cells of a stencil row are one run unless the row wraps.
-            let mut visit_row = |row: usize| {
-                if side >= 3 && hx >= 1 && hx + 1 < side {
-                    visit(row + hx - 1, row + hx + 1);
+                if whole_row {
+                    runs[count] = run_of(row + hx - reach, row + hx + reach);
+                    count += 1;
                 } else {
-                    for &o in stencil {
+                    for &o in offsets {
                         let c = row + wrap(hx + o);
-                        visit(c, c);
+                        runs[count] = run_of(c, c);
+                        count += 1;
                     }
                 }
-            };
-            if D == 1 {
-                visit_row(0);
-            } else {
-                let hy = Torus::bin(qi[D - 1], side);
-                for &oy in stencil {
-                    visit_row(side * wrap(hy + oy));
-                }
+            }
+            for &(from, to) in &runs[..count] {
+                end = scan_run(
+                    &order[from..to],
+                    i,
+                    qi,
+                    &cutoff_sq[si],
+                    pos,
+                    species,
+                    &mut self.partners,
+                    end,
+                );
             }
             // The last slot is scratch for the branch-free writes.
             if end >= P {
@@ -376,6 +481,36 @@ fn cell_of<const D: usize>(q: &[u64; D], side: usize) -> usize {
         c = c * side + Torus::bin(q[a], side);
     }
     c
+}
+
+/// Append to `partners` (from slot `end`) the candidates j of `run` that are partners of
+/// particle i: j > i and within the squared cutoff for j's species, in blocks. Branch-free:
+/// every candidate is written and kept only if it qualifies (the tests are as good as
+/// random); the last slot of `partners` is scratch. Returns the new end.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn scan_run<const D: usize, const P: usize>(
+    run: &[u32],
+    i: usize,
+    qi: [u64; D],
+    cutoff_sq: &[f64; 2],
+    pos: &[[u64; D]],
+    species: &[u8],
+    partners: &mut [u32; P],
+    mut end: usize,
+) -> usize {
+    for &j in run {
+        let ju = j as usize;
+        let mut d_sq = 0.0;
+        for a in 0..D {
+            let d = Spread::<D>::block(Torus::offset(qi[a], pos[ju][a]));
+            d_sq += d * d;
+        }
+        let keep = (ju > i) & (d_sq <= cutoff_sq[(species[ju] & 1) as usize]);
+        partners[end.min(P - 1)] = j;
+        end += keep as usize;
+    }
+    end
 }
 
 fn isqrt(n: usize) -> usize {

@@ -8,6 +8,7 @@
 
 use crate::contact::{contact_force, Contact, PairLaw};
 use crate::error::{Error, Field};
+use crate::neighbours::Spread;
 use crate::params::{Counts, Params, Species, HEXAGONAL_PACKING};
 use crate::rng::SplitMix64;
 use crate::system::System;
@@ -168,10 +169,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut alpha = FIRE_ALPHA_START;
         let mut since_negative = 0u32;
         self.nbr.invalidate();
-        let mut lo = [0i64; D];
-        let mut hi = [0i64; D];
+        let mut spread = Spread::EMPTY;
         for iteration in 0..=max_iterations {
-            if !self.nbr.covers(lo, hi, self.torus.unit, &self.pos[..n]) {
+            if !self.nbr.covers(&spread, self.torus.unit, &self.pos[..n]) {
                 if let Err(particle) = self.nbr.build(
                     &self.pos[..n],
                     &self.species[..n],
@@ -228,8 +228,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 }
             }
             // Semi-implicit Euler, with each move capped at `max_move`.
-            lo = [i64::MAX; D];
-            hi = [i64::MIN; D];
+            spread = Spread::EMPTY;
             for i in 0..n {
                 let mut step_sq = 0.0;
                 for a in 0..D {
@@ -247,8 +246,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 }
                 let off = self.nbr.moved(i, &self.pos[i]);
                 for a in 0..D {
-                    lo[a] = lo[a].min(off[a]);
-                    hi[a] = hi[a].max(off[a]);
+                    spread.include(a, off[a]);
                 }
             }
         }

@@ -3,7 +3,7 @@
 use crate::contact::{contact_force_at, squared_length, Contact, PairLaw};
 use crate::error::{Error, Field};
 use crate::hash::Fnv1a;
-use crate::neighbours::{Neighbours, OWNER_BITS, OWNER_MASK};
+use crate::neighbours::{Neighbours, Spread, OWNER_BITS, OWNER_MASK};
 use crate::params::{Counts, Params, Species, LARGE, SMALL};
 use crate::torus::Torus;
 use crate::tray::tray_velocity;
@@ -70,8 +70,15 @@ pub struct System<const D: usize, const N: usize, const G: usize, const P: usize
     pub(crate) half_dt_over_mass: [f64; 2],
     pub(crate) skin: f64,
     pub(crate) overlap_limit: f64,
-    /// Largest fixed-point move per step and axis (see [`MAX_MOVE`]).
+    /// Largest move per step and axis, in drift quanta (see [`MAX_MOVE`]).
     pub(crate) max_move: f64,
+    /// A step's move is rounded to a whole number of drift quanta of 2^`drift_shift`
+    /// fixed-point units, the smallest power of two that keeps the largest move below 2^51
+    /// quanta (so the rounding is exact in f64); `dt_per_quantum` is dt in quanta per cm/s.
+    pub(crate) drift_shift: u32,
+    pub(crate) dt_per_quantum: f64,
+    /// One drift quantum, cm.
+    pub(crate) quantum_cm: f64,
     pub(crate) len: usize,
     pub(crate) step: u64,
     pub(crate) ready: bool,
@@ -127,6 +134,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             skin: 0.0,
             overlap_limit: 0.0,
             max_move: 0.0,
+            drift_shift: 0,
+            dt_per_quantum: 0.0,
+            quantum_cm: 0.0,
             len: 0,
             step: 0,
             ready: false,
@@ -178,9 +188,18 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
         self.apply_overlap_limit();
         self.max_reach = params.max_diameter();
-        // MAX_MOVE of the shortest contact distance, in units (< W/4: far inside an i64).
+        // MAX_MOVE of the shortest contact distance, in units (< W/4: far inside an i64),
+        // then in drift quanta.
         let shortest_reach = libm::fmin(params.species[0].diameter, params.species[1].diameter);
-        self.max_move = libm::floor(MAX_MOVE * shortest_reach * self.torus.per_cm);
+        let max_units = libm::floor(MAX_MOVE * shortest_reach * self.torus.per_cm);
+        self.drift_shift = 0;
+        while max_units * libm::ldexp(1.0, -(self.drift_shift as i32)) >= DRIFT_LIMIT {
+            self.drift_shift += 1;
+        }
+        let per_quantum = libm::ldexp(1.0, -(self.drift_shift as i32));
+        self.max_move = libm::floor(max_units * per_quantum);
+        self.dt_per_quantum = params.dt * self.torus.per_cm * per_quantum;
+        self.quantum_cm = self.torus.unit * libm::ldexp(1.0, self.drift_shift as i32);
         for s in [LARGE, SMALL] {
             self.half_dt_over_mass[s] = 0.5 * params.dt / params.species[s].mass;
         }
@@ -308,6 +327,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         self.rebuild()?;
         match self.compute_forces() {
             Ok(()) => {
+                self.add_friction();
                 // A non-finite start (e.g. a tray speed 2 pi A nu that overflows) is refused
                 // here rather than carried into the first step as a ready state.
                 let bad = (0..self.len).find(|&i| !self.force[i].iter().all(|f| f.is_finite()));
@@ -351,6 +371,20 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
     }
 
+    /// Filter the near list (pairs within reach + a margin of `NEAR_FRACTION` of the skin)
+    /// from the neighbour list.
+    fn filter_near(&mut self) {
+        let margin = NEAR_FRACTION * self.nbr.held_skin();
+        let blocks_per_cm = self.torus.per_cm * (1.0 / 4_294_967_296.0);
+        let mut near_sq = [0.0; 4];
+        for (t, law) in self.laws.iter().flatten().enumerate() {
+            let near = (law.reach + margin) * blocks_per_cm + 2.0;
+            near_sq[t] = near * near;
+        }
+        self.nbr
+            .filter_near(&self.pos[..self.len], &near_sq, margin);
+    }
+
     /// Advance `steps` steps. On an error the system stops (later calls answer
     /// [`Error::NotReady`]) and the state is that of the failing step, for inspection.
     pub fn step(&mut self, steps: u64) -> Result<(), Error> {
@@ -372,21 +406,18 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         if steps == 0 {
             return Ok(());
         }
-        let mut moved = self.kick_drift::<false>()?;
+        let (mut moved, mut shrunk) = self.kick_drift::<false>()?;
         for remaining in (0..steps).rev() {
             // Wrapping: a loaded step count may be anything (same bits in every profile).
             self.step = self.step.wrapping_add(1);
             let n = self.len;
-            if n > 0
-                && !self
-                    .nbr
-                    .covers(moved.0, moved.1, self.torus.unit, &self.pos[..n])
-            {
+            if n > 0 && !self.nbr.covers(&moved, self.torus.unit, &self.pos[..n]) {
                 self.rebuild()?;
             }
+            self.nbr.near_slack -= shrunk;
             self.compute_forces()?;
             if remaining > 0 {
-                moved = self.kick_drift::<true>()?;
+                (moved, shrunk) = self.kick_drift::<true>()?;
             } else {
                 self.close_kick()?;
             }
@@ -394,71 +425,96 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         Ok(())
     }
 
-    /// If `CLOSE`, the closing half kick v += (dt/2) F/m of the step just computed; then the
-    /// opening half kick and the drift of the next step. Returns the per-axis range of the
-    /// particles' fixed-point displacements since the neighbour list was built.
+    /// If `CLOSE`, the tray friction of the step just computed (added to its contact forces,
+    /// see [`compute_forces`](Self::compute_forces)) and its closing half kick
+    /// v += (dt/2) F/m; then the opening half kick and the drift of the next step. Returns the per-axis range of the
+    /// particles' fixed-point displacements since the neighbour list was built, and a bound
+    /// (cm) on how much any pair distance changed in this drift.
     ///
     /// The loop carries no early exits (so it stays branch-free); a failure is flagged and
     /// the offending particle found afterwards.
-    fn kick_drift<const CLOSE: bool>(&mut self) -> Result<([i64; D], [i64; D]), Error> {
+    fn kick_drift<const CLOSE: bool>(&mut self) -> Result<(Spread<D>, f64), Error> {
         let n = self.len;
-        let dt = self.params.dt;
-        let per_cm = self.torus.per_cm;
+        let dt_per_quantum = self.dt_per_quantum;
+        let shift = self.drift_shift;
         let max_move = self.max_move;
         let h = self.half_dt_over_mass;
-        let mut lo = [i64::MAX; D];
-        let mut hi = [i64::MIN; D];
-        let mut runaway = false;
-        let mut finite = true;
-        let (vel, force) = (&mut self.vel[..n], &self.force[..n]);
+        let (mu, tray) = self.friction();
+        let mut spread = Spread::EMPTY;
+        // The box of this step's moves per axis, in quanta, and the sum of their lengths,
+        // which stays finite only if every move is finite.
+        let mut move_lo = [f64::INFINITY; D];
+        let mut move_hi = [f64::NEG_INFINITY; D];
+        let mut total = 0.0;
+        let (vel, force) = (&mut self.vel[..n], &mut self.force[..n]);
         let (pos, species) = (&mut self.pos[..n], &self.species[..n]);
         let reference = &self.nbr.reference[..n];
         for i in 0..n {
-            let h = h[(species[i] & 1) as usize];
+            let s = (species[i] & 1) as usize;
+            let h = h[s];
             for a in 0..D {
                 let mut va = vel[i][a];
+                let mut fa = force[i][a];
                 if CLOSE {
-                    va += h * force[i][a];
-                    finite &= va.is_finite();
+                    fa -= mu[s] * (va - tray[a]);
+                    force[i][a] = fa;
                 }
-                va += h * force[i][a];
+                let kick = h * fa;
+                if CLOSE {
+                    va += kick;
+                }
+                va += kick;
                 vel[i][a] = va;
-                let (units, too_far) = drift_units(dt * va * per_cm, max_move);
-                runaway |= too_far;
-                let q = Torus::shift(pos[i][a], units);
+                let x = va * dt_per_quantum;
+                total += libm::fabs(x);
+                move_lo[a] = if move_lo[a] < x { move_lo[a] } else { x };
+                move_hi[a] = if move_hi[a] > x { move_hi[a] } else { x };
+                let q = Torus::shift(pos[i][a], drift_units(x) << shift);
                 pos[i][a] = q;
-                let off = Torus::offset(q, reference[i][a]);
-                lo[a] = lo[a].min(off);
-                hi[a] = hi[a].max(off);
+                spread.include(a, Torus::offset(q, reference[i][a]));
             }
         }
-        if !finite {
-            // The closing kick of the step just computed went wrong.
-            return Err(self.non_finite());
+        let mut moved_sq = 0.0;
+        let mut longest = 0.0f64;
+        for a in 0..D {
+            longest = longest.max(-move_lo[a]).max(move_hi[a]);
+            // Rounding moves each particle by at most half a quantum more.
+            let width = move_hi[a] - move_lo[a] + 1.0;
+            moved_sq += width * width;
         }
-        if runaway {
+        if !(total.is_finite() && longest <= max_move) {
+            if CLOSE && self.vel[..n].iter().flatten().any(|v| !v.is_finite()) {
+                // The closing kick of the step just computed went wrong.
+                return Err(self.non_finite());
+            }
             // A longer move could carry a pair through each other between two steps.
             let particle = (0..n)
-                .find(|&i| (0..D).any(|a| drift_units(dt * self.vel[i][a] * per_cm, max_move).1))
+                .find(|&i| {
+                    (0..D).any(|a| !(libm::fabs(self.vel[i][a] * dt_per_quantum) <= max_move))
+                })
                 .unwrap_or(0);
             return Err(Error::RunawayStep {
                 step: self.step.wrapping_add(1),
                 particle,
             });
         }
-        Ok((lo, hi))
+        // No pair distance changed by more than the diagonal of the moves' box.
+        Ok((spread, libm::sqrt(moved_sq) * self.quantum_cm))
     }
 
-    /// The closing half kick of the last step of a call.
+    /// The tray friction and the closing half kick of the last step of a call.
     fn close_kick(&mut self) -> Result<(), Error> {
         let n = self.len;
         let h = self.half_dt_over_mass;
+        let (mu, tray) = self.friction();
         let mut finite = true;
-        let (vel, force, species) = (&mut self.vel[..n], &self.force[..n], &self.species[..n]);
+        let (vel, force, species) = (&mut self.vel[..n], &mut self.force[..n], &self.species[..n]);
         for i in 0..n {
-            let h = h[(species[i] & 1) as usize];
+            let s = (species[i] & 1) as usize;
             for a in 0..D {
-                let va = vel[i][a] + h * force[i][a];
+                let fa = force[i][a] - mu[s] * (vel[i][a] - tray[a]);
+                force[i][a] = fa;
+                let va = vel[i][a] + h[s] * fa;
                 vel[i][a] = va;
                 finite &= va.is_finite();
             }
@@ -467,6 +523,32 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             return Err(self.non_finite());
         }
         Ok(())
+    }
+
+    /// Add the tray friction of Eq. 2, -mu_i (v_i - v_tray), to the contact forces (the
+    /// pass the integrator otherwise shares with the closing half kick).
+    fn add_friction(&mut self) {
+        let n = self.len;
+        let (mu, tray) = self.friction();
+        let (vel, force, species) = (&self.vel[..n], &mut self.force[..n], &self.species[..n]);
+        for i in 0..n {
+            let s = (species[i] & 1) as usize;
+            for a in 0..D {
+                force[i][a] -= mu[s] * (vel[i][a] - tray[a]);
+            }
+        }
+    }
+
+    /// The tray friction coefficients mu_L, mu_S and the tray velocity at the current step.
+    #[inline(always)]
+    fn friction(&self) -> ([f64; 2], [f64; D]) {
+        let p = &self.params;
+        let mut tray = [0.0; D];
+        tray[0] = tray_velocity(p.amplitude, p.frequency, p.dt, self.step);
+        (
+            [p.species[0].tray_friction, p.species[1].tray_friction],
+            tray,
+        )
     }
 
     /// The error for a step whose half kick left a non-finite velocity: the first such
@@ -481,21 +563,23 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
     }
 
-    /// Forces of Eq. 2 at the current coordinates, velocities and step count.
+    /// The contact forces of Eq. 2 at the current coordinates and velocities. The tray
+    /// friction, which Eq. 2 adds after all contacts, is added by the pass that follows
+    /// (`kick_drift`, `close_kick` or `add_friction`), which reads the same velocities.
     fn compute_forces(&mut self) -> Result<(), Error> {
+        if !(self.nbr.near_slack > 0.0) {
+            self.filter_near();
+        }
         let n = self.len;
         let p = &self.params;
         let stiffness = p.stiffness;
         let unit = self.torus.unit;
-        let mut tray = [0.0; D];
-        tray[0] = tray_velocity(p.amplitude, p.frequency, p.dt, self.step);
-        let mu = [p.species[0].tray_friction, p.species[1].tray_friction];
-        let (pos, vel, species) = (&self.pos[..n], &self.vel[..n], &self.species[..n]);
+        let (pos, vel) = (&self.pos[..n], &self.vel[..n]);
         let force = &mut self.force[..n];
         let [[ll, ls], [sl, ss]] = self.laws;
         let laws_flat = [ll, ls, sl, ss];
-        let pairs = self.nbr.pair_count(n);
-        let (owners, partners) = (&self.nbr.owners[..pairs], &self.nbr.partners[..pairs]);
+        let near = self.nbr.near_from..self.nbr.near_to;
+        let (owners, partners) = (&self.nbr.owners[near.clone()], &self.nbr.partners[near]);
         force.fill([0.0; D]);
         let mut contacts = 0u64;
         let mut deepest = 0.0f64;
@@ -503,26 +587,56 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         // the touching pairs of a chunk are picked without branching on the (random) contact
         // test, then their forces are added to i and subtracted from j. So particle i sums
         // its partners in ascending index, the order the whole kernel is defined by.
-        let mut touching = [(0u32, [0.0; D], 0.0); CHUNK];
+        // The first pass tests each listed pair on its offset in blocks of 2^32 units (the
+        // offsets' high halves, exact in f64; see `Spread`) against the reach widened by two
+        // blocks, which keeps every touching pair and now and then one a few 1e-8 cm apart;
+        // the exact test in cm follows in `contact_force_at`, so the result bits are those
+        // of testing in cm alone.
+        let blocks_per_cm = self.torus.per_cm * (1.0 / 4_294_967_296.0);
+        let mut near_sq = [0.0; 4];
+        for (t, law) in laws_flat.iter().enumerate() {
+            let near = law.reach * blocks_per_cm + 2.0;
+            near_sq[t] = near * near;
+        }
+        let mut touching = [0u8; CHUNK];
         for (owner_chunk, partner_chunk) in owners.chunks(CHUNK).zip(partners.chunks(CHUNK)) {
             let mut m = 0;
-            for (k, (&owner, &j)) in owner_chunk.iter().zip(partner_chunk).enumerate() {
-                let (i, j) = ((owner & OWNER_MASK) as usize, j as usize);
-                let law = &laws_flat[(owner >> OWNER_BITS) as usize];
-                let mut dr = [0.0; D];
+            let near = |k: usize| {
+                let owner = owner_chunk[k];
+                let (i, j) = ((owner & OWNER_MASK) as usize, partner_chunk[k] as usize);
+                let mut d_sq = 0.0;
                 for a in 0..D {
-                    dr[a] = Torus::offset(pos[i][a], pos[j][a]) as f64 * unit;
+                    let d = Spread::<D>::block(Torus::offset(pos[i][a], pos[j][a]));
+                    d_sq += d * d;
                 }
-                let d_sq = squared_length(dr);
-                touching[m] = (k as u32, dr, d_sq);
-                m += (d_sq <= law.reach_sq) as usize;
+                d_sq <= near_sq[(owner >> OWNER_BITS) as usize]
+            };
+            let len = owner_chunk.len();
+            let mut k = 0;
+            while k + 2 <= len {
+                let (n0, n1) = (near(k), near(k + 1));
+                // m <= k < CHUNK.
+                touching[m % CHUNK] = k as u8;
+                m += n0 as usize;
+                touching[m % CHUNK] = (k + 1) as u8;
+                m += n1 as usize;
+                k += 2;
             }
-            for &(k, dr, d_sq) in &touching[..m] {
+            if k < len {
+                touching[m % CHUNK] = k as u8;
+                m += near(k) as usize;
+            }
+            for &k in &touching[..m] {
                 let owner = owner_chunk[k as usize];
                 let (i, j) = (
                     (owner & OWNER_MASK) as usize,
                     partner_chunk[k as usize] as usize,
                 );
+                let mut dr = [0.0; D];
+                for a in 0..D {
+                    dr[a] = Torus::offset(pos[i][a], pos[j][a]) as f64 * unit;
+                }
+                let d_sq = squared_length(dr);
                 let law = &laws_flat[(owner >> OWNER_BITS) as usize];
                 let relative_velocity = || {
                     let mut dv = [0.0; D];
@@ -551,13 +665,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                         })
                     }
                 }
-            }
-        }
-        // Tray friction, Eq. 2: -mu_i (v_i - v_tray), after all contacts.
-        for ((f, v), &s) in force.iter_mut().zip(vel).zip(species) {
-            let mu = mu[(s & 1) as usize];
-            for a in 0..D {
-                f[a] -= mu * (v[a] - tray[a]);
             }
         }
         self.counters.contacts = contacts;
@@ -801,15 +908,20 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::
     }
 }
 
-/// The fixed-point move for a displacement of `x` units, rounded to nearest (ties away from
-/// zero), and whether it is longer than `max_move` units (or not finite).
+/// `x` rounded to the nearest integer, ties to even (symmetric, so mirroring stays exact),
+/// for |x| < 2^51: adding 1.5 * 2^52 rounds x to an integer in the binade where one ulp is 1,
+/// and the bits of that sum then differ from the constant's by exactly that integer. No
+/// library call, no range checks (the caller checks |x| <= the largest move), and the same
+/// plain f64 add on every machine. Out of range or not finite, the result is meaningless
+/// but harmless (wrapping).
 #[inline(always)]
-fn drift_units(x: f64, max_move: f64) -> (i64, bool) {
-    (
-        crate::torus::round_half_away(x),
-        !(libm::fabs(x) <= max_move),
-    )
+fn drift_units(x: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    ((x + MAGIC).to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64)
 }
+
+/// Moves stay below this many drift quanta, so [`drift_units`] is exact.
+const DRIFT_LIMIT: f64 = 2_251_799_813_685_248.0; // 2^51
 
 /// The parameters as the canonical sequence of 14 numbers used by the hash and snapshots.
 pub(crate) fn params_words(p: &Params) -> [f64; 14] {
@@ -833,7 +945,7 @@ pub(crate) fn params_words(p: &Params) -> [f64; 14] {
 }
 
 /// Pairs handled per batch in the force loop.
-const CHUNK: usize = 64;
+const CHUNK: usize = 64; // at most 256: chunk offsets are held as u8
 
 /// Default overlap limit, as a fraction of the pair's contact distance. The paper's soft
 /// contacts (k = 1e4) overlap deeply: measured maxima over the first 20-30 s, as fractions
@@ -849,6 +961,11 @@ pub const DEFAULT_OVERLAP_LIMIT: f64 = 0.9;
 /// between two steps unseen.
 pub const MAX_MOVE: f64 = 0.1;
 
+/// Margin of the near list (the pairs the force loop tests every step) as a fraction of
+/// the neighbour skin: the list is filtered again from the neighbour list once pair
+/// distances may have shrunk by that much.
+pub const NEAR_FRACTION: f64 = 0.3;
+
 /// Default neighbour skin as a fraction of the largest diameter.
 pub const DEFAULT_SKIN_FRACTION: f64 = 0.25;
 
@@ -862,7 +979,74 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Default
 
 #[cfg(test)]
 mod tests {
-    use super::System;
+    use super::{drift_units, System, DRIFT_LIMIT};
+
+    /// Round half to even by plain comparisons, for |x| < 2^52.
+    fn reference_round_even(x: f64) -> i64 {
+        let f = libm::floor(x);
+        let frac = x - f;
+        let f = f as i64;
+        if frac > 0.5 || (frac == 0.5 && f % 2 != 0) {
+            f + 1
+        } else {
+            f
+        }
+    }
+
+    #[test]
+    fn drift_rounding_is_round_half_even_and_symmetric() {
+        let mut r = crate::rng::SplitMix64::new(11);
+        let specials = [
+            0.0,
+            -0.0,
+            0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            DRIFT_LIMIT - 1.0,
+            DRIFT_LIMIT - 0.5,
+        ];
+        let mut cases = specials.to_vec();
+        for _ in 0..200_000 {
+            let e = (r.next_u64() % 62) as i32 - 10; // 2^-10 .. 2^51
+            let m = (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64 + 1.0;
+            let mut x = libm::ldexp(m, e);
+            if x >= DRIFT_LIMIT {
+                x = DRIFT_LIMIT - 1.0;
+            }
+            if r.next_u64() & 1 == 1 {
+                x = libm::floor(x) + 0.5;
+            }
+            cases.push(x);
+        }
+        for x in cases {
+            assert_eq!(drift_units(x), reference_round_even(x), "{x}");
+            assert_eq!(drift_units(-x), -drift_units(x), "mirror {x}");
+        }
+    }
+
+    #[test]
+    fn drift_quantum_keeps_the_largest_move_exact() {
+        let mut params = crate::Params::paper_2d();
+        for w in [4.0, 10.0, 40.0, 240.0, 4000.0] {
+            params.box_size = w;
+            let mut sys = System::<2, 64, 64, 384>::new();
+            let state = crate::ExplicitState {
+                species: &[crate::Species::Small],
+                positions: &[[0.5 * w, 0.5 * w]],
+                velocities: &[[0.0, 0.0]],
+                step: 0,
+            };
+            sys.init_explicit(&params, &state).unwrap();
+            // The largest move in quanta fits the rounding's exact range, and no coarser
+            // quantum is used than needed.
+            assert!(sys.max_move < DRIFT_LIMIT, "W = {w}");
+            if sys.drift_shift > 0 {
+                assert!(2.0 * sys.max_move >= DRIFT_LIMIT - 2.0, "W = {w}");
+            }
+        }
+    }
 
     #[test]
     fn memory_per_particle_is_as_documented() {
