@@ -2,7 +2,9 @@
 
 mod common;
 use common::{boxed, Paper2D};
-use shaketray_kernel::{order_parameter_of_field, rng::SplitMix64, ExplicitState, Params, Species};
+use shaketray_kernel::{
+    order_parameter_of_field, rng::SplitMix64, ExplicitState, Params, Species, Torus,
+};
 
 /// Eq. 7 written out as the paper prints it: sums over j, k, i with periodic indices.
 fn phi_triple_sum(sigma: &[f64], m: usize) -> f64 {
@@ -128,6 +130,32 @@ fn binned_phi_equals_the_field_phi() {
         };
     }
     assert!((phi - phi_triple_sum(&sigma, m)).abs() < 1e-12);
+}
+
+#[test]
+fn binned_phi_has_the_bits_of_the_field_phi_on_both_counting_paths() {
+    // M = 40 counts in packed, interleaved words (4 M^2 <= G); M = 60 counts one word per
+    // species and cell. Both must give the bits of Eq. 7 on the exactly binned field.
+    let mut sys = common::paper_default(2);
+    sys.step(300).unwrap();
+    let (dl, ds) = (1.0f64, 0.5f64);
+    for m in [40, 60, 7] {
+        let mut counts = vec![[0u32; 2]; m * m];
+        for (q, &s) in sys.coordinates().iter().zip(sys.species_codes()) {
+            let c = Torus::bin(q[0], m) + m * Torus::bin(q[1], m);
+            counts[c][s as usize] += 1;
+        }
+        let sigma: Vec<f64> = counts
+            .iter()
+            .map(|[l, s]| *l as f64 * (dl * dl) - *s as f64 * (ds * ds))
+            .collect();
+        let phi = sys.order_parameter(m).unwrap();
+        assert_eq!(
+            phi.to_bits(),
+            order_parameter_of_field(&sigma, m).to_bits(),
+            "M = {m}: {phi:e}"
+        );
+    }
 }
 
 #[test]

@@ -72,6 +72,90 @@ fn bands(m: usize, m2: f64, sigma: &impl Fn(usize) -> f64, spacing: usize, strid
     total
 }
 
+/// sigma of one cell stored as two u32 words (low, high) of its f64 bits.
+#[inline(always)]
+fn sigma_of(w: &[u32]) -> f64 {
+    f64::from_bits(w[0] as u64 | (w[1] as u64) << 32)
+}
+
+/// Eq. 7 for a field stored as f64 bits in u32 word pairs, cell c at words 2c, 2c + 1: the
+/// same sums in the same order as [`order_parameter_of_field`] (so the same bits), walked
+/// with slices of known length rather than indexed.
+fn order_parameter_of_words(words: &[u32], m: usize) -> f64 {
+    const LANES: usize = 4;
+    let m2 = (m * m) as f64;
+    let term = |sum: f64, sum_sq: f64| {
+        if sum_sq > 0.0 {
+            sum * sum / (m2 * sum_sq)
+        } else {
+            0.0
+        }
+    };
+    let row_len = 2 * m;
+    // Along x: band j is row j. Four rows side by side.
+    let mut along_x = 0.0;
+    let mut rows = words.chunks_exact(LANES * row_len);
+    for group in &mut rows {
+        let (r0, rest) = group.split_at(row_len);
+        let (r1, rest) = rest.split_at(row_len);
+        let (r2, r3) = rest.split_at(row_len);
+        let (mut sum, mut sum_sq) = ([0.0; LANES], [0.0; LANES]);
+        let cells = r0
+            .chunks_exact(2)
+            .zip(r1.chunks_exact(2))
+            .zip(r2.chunks_exact(2))
+            .zip(r3.chunks_exact(2));
+        for (((a, b), c), d) in cells {
+            for (l, w) in [a, b, c, d].into_iter().enumerate() {
+                let s = sigma_of(w);
+                sum[l] += s;
+                sum_sq[l] += s * s;
+            }
+        }
+        for l in 0..LANES {
+            along_x += term(sum[l], sum_sq[l]);
+        }
+    }
+    for row in rows.remainder().chunks_exact(row_len) {
+        let (mut sum, mut sum_sq) = (0.0, 0.0);
+        for w in row.chunks_exact(2) {
+            let s = sigma_of(w);
+            sum += s;
+            sum_sq += s * s;
+        }
+        along_x += term(sum, sum_sq);
+    }
+    // Along y: band i is column i. Four columns side by side.
+    let mut along_y = 0.0;
+    let mut b = 0;
+    while b + LANES <= m {
+        let (mut sum, mut sum_sq) = ([0.0; LANES], [0.0; LANES]);
+        for row in words.chunks_exact(row_len) {
+            let four = &row[2 * b..2 * b + 2 * LANES];
+            for (l, w) in four.chunks_exact(2).enumerate() {
+                let s = sigma_of(w);
+                sum[l] += s;
+                sum_sq[l] += s * s;
+            }
+        }
+        for l in 0..LANES {
+            along_y += term(sum[l], sum_sq[l]);
+        }
+        b += LANES;
+    }
+    while b < m {
+        let (mut sum, mut sum_sq) = (0.0, 0.0);
+        for row in words.chunks_exact(row_len) {
+            let s = sigma_of(&row[2 * b..2 * b + 2]);
+            sum += s;
+            sum_sq += s * s;
+        }
+        along_y += term(sum, sum_sq);
+        b += 1;
+    }
+    along_x - along_y
+}
+
 impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
     /// Order parameter Phi (Eq. 7) on an M x M grid (M = 40 in the paper), 2D only.
     /// Particles are binned exactly from their fixed-point coordinates. Needs 2 M^2 <= G
@@ -93,29 +177,65 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 capacity: G,
             });
         }
-        let counts = &mut self.nbr.cell_head[..2 * cells];
-        for c in counts.iter_mut() {
-            *c = 0;
-        }
-        for i in 0..self.len {
-            let q = self.pos[i];
-            let c = Torus::bin(q[0], m) + m * Torus::bin(q[D - 1], m);
-            counts[2 * c + self.species[i] as usize] += 1;
-        }
         let d_l = self.params.species[LARGE].diameter;
         let d_s = self.params.species[SMALL].diameter;
         let (area_l, area_s) = (d_l * d_l, d_s * d_s);
-        // sigma (Eq. 6) once per cell, stored over the cell's two count words.
-        for pair in counts.chunks_exact_mut(2) {
-            let sigma = pair[0] as f64 * area_l - pair[1] as f64 * area_s;
-            let bits = sigma.to_bits();
-            pair[0] = bits as u32;
-            pair[1] = (bits >> 32) as u32;
+        let n = self.len;
+        let (pos, species) = (&self.pos[..n], &self.species[..n]);
+        let words = &mut self.nbr.cell_head[..];
+        if n < 1 << 16 && 4 * cells <= G {
+            // Counts of both species packed in one word per cell (L in the low half, S in
+            // the high half: no cell can hold 2^16), in four copies filled by turns, so
+            // that consecutive particles in one cell do not wait on each other's add.
+            let (ways, _) = words.split_at_mut(4 * cells);
+            ways.fill(0);
+            let cell_of = |q: &[u64; D]| Torus::bin(q[0], m) + m * Torus::bin(q[D - 1], m);
+            let one = |s: u8| 1u32 << (16 * (s & 1) as u32);
+            let (w0, rest) = ways.split_at_mut(cells);
+            let (w1, rest) = rest.split_at_mut(cells);
+            let (w2, w3) = rest.split_at_mut(cells);
+            let mut quads = pos.chunks_exact(4).zip(species.chunks_exact(4));
+            for (q, s) in &mut quads {
+                w0[cell_of(&q[0])] += one(s[0]);
+                w1[cell_of(&q[1])] += one(s[1]);
+                w2[cell_of(&q[2])] += one(s[2]);
+                w3[cell_of(&q[3])] += one(s[3]);
+            }
+            for (q, &s) in pos
+                .chunks_exact(4)
+                .remainder()
+                .iter()
+                .zip(species.chunks_exact(4).remainder())
+            {
+                w0[cell_of(q)] += one(s);
+            }
+            for c in 0..cells {
+                w0[c] += w1[c] + w2[c] + w3[c];
+            }
+            // sigma (Eq. 6) once per cell, as the two words 2c, 2c + 1. Going down, cell
+            // c's count (word c) is read before anything is written over it.
+            for c in (0..cells).rev() {
+                let w = words[c];
+                let sigma = (w & 0xffff) as f64 * area_l - (w >> 16) as f64 * area_s;
+                let bits = sigma.to_bits();
+                words[2 * c] = bits as u32;
+                words[2 * c + 1] = (bits >> 32) as u32;
+            }
+        } else {
+            let counts = &mut words[..2 * cells];
+            counts.fill(0);
+            for (q, &s) in pos.iter().zip(species) {
+                let c = Torus::bin(q[0], m) + m * Torus::bin(q[D - 1], m);
+                counts[2 * c + (s & 1) as usize] += 1;
+            }
+            for pair in counts.chunks_exact_mut(2) {
+                let sigma = pair[0] as f64 * area_l - pair[1] as f64 * area_s;
+                let bits = sigma.to_bits();
+                pair[0] = bits as u32;
+                pair[1] = (bits >> 32) as u32;
+            }
         }
-        let field = &*counts;
-        Ok(order_parameter_with(m, |c| {
-            f64::from_bits(field[2 * c] as u64 | (field[2 * c + 1] as u64) << 32)
-        }))
+        Ok(order_parameter_of_words(&words[..2 * cells], m))
     }
 
     /// Span of the L particles along the 1D line divided by N_L - 1:
