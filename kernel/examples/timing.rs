@@ -150,10 +150,12 @@ fn run(path: &str, steps: u64) {
     let secs = t0.elapsed().as_secs_f64();
     let c = sys.counters();
     println!(
-        "shaketray: {} particles, {steps} steps, {secs:.3} s, {:.2} ns/particle-step, {} neighbour builds, hash {:#018x}",
+        "shaketray: {} particles, {steps} steps, {secs:.3} s, {:.2} ns/particle-step, {} neighbour builds ({} fallbacks), {:.2} listed pairs per particle, hash {:#018x}",
         sys.len(),
         secs * 1e9 / (steps as f64 * sys.len() as f64),
         c.neighbour_builds,
+        c.neighbour_fallbacks,
+        c.listed_pairs as f64 / sys.len() as f64,
         sys.state_hash()
     );
 }

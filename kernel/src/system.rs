@@ -371,10 +371,10 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
     }
 
-    /// Filter the near list (pairs within reach + a margin of `NEAR_FRACTION` of the skin)
-    /// from the neighbour list.
+    /// Filter the near list (pairs within reach + a margin of `NEAR_FRACTION` of the larger
+    /// diameter, at most half the skin) from the neighbour list.
     fn filter_near(&mut self) {
-        let margin = NEAR_FRACTION * self.nbr.held_skin();
+        let margin = libm::fmin(NEAR_FRACTION * self.max_reach, 0.5 * self.nbr.held_skin());
         let blocks_per_cm = self.torus.per_cm * (1.0 / 4_294_967_296.0);
         let mut near_sq = [0.0; 4];
         for (t, law) in self.laws.iter().flatten().enumerate() {
@@ -443,7 +443,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut spread = Spread::EMPTY;
         // The box of this step's moves per axis, in quanta, and the sum of their lengths,
         // which stays finite only if every move is finite.
-        let mut move_lo = [f64::INFINITY; D];
+        // (The lower end is kept negated: a max compiles to one instruction, this min not.)
+        let mut move_lo_neg = [f64::NEG_INFINITY; D];
         let mut move_hi = [f64::NEG_INFINITY; D];
         let mut total = 0.0;
         let (vel, force) = (&mut self.vel[..n], &mut self.force[..n]);
@@ -467,7 +468,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 vel[i][a] = va;
                 let x = va * dt_per_quantum;
                 total += libm::fabs(x);
-                move_lo[a] = if move_lo[a] < x { move_lo[a] } else { x };
+                move_lo_neg[a] = if move_lo_neg[a] > -x {
+                    move_lo_neg[a]
+                } else {
+                    -x
+                };
                 move_hi[a] = if move_hi[a] > x { move_hi[a] } else { x };
                 let q = Torus::shift(pos[i][a], drift_units(x) << shift);
                 pos[i][a] = q;
@@ -477,9 +482,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut moved_sq = 0.0;
         let mut longest = 0.0f64;
         for a in 0..D {
-            longest = longest.max(-move_lo[a]).max(move_hi[a]);
+            longest = longest.max(move_lo_neg[a]).max(move_hi[a]);
             // Rounding moves each particle by at most half a quantum more.
-            let width = move_hi[a] - move_lo[a] + 1.0;
+            let width = move_hi[a] + move_lo_neg[a] + 1.0;
             moved_sq += width * width;
         }
         if !(total.is_finite() && longest <= max_move) {
@@ -675,7 +680,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         Ok(())
     }
 
-    /// Set the neighbour-list skin, cm (default 0.25 D_max). Results do not depend on it;
+    /// Set the neighbour-list skin, cm (default 0.35 D_max). Results do not depend on it;
     /// only speed does. Non-positive or non-finite values are refused.
     pub fn set_neighbour_skin(&mut self, skin: f64) -> Result<(), Error> {
         if !skin.is_finite() {
@@ -962,12 +967,16 @@ pub const DEFAULT_OVERLAP_LIMIT: f64 = 0.9;
 pub const MAX_MOVE: f64 = 0.1;
 
 /// Margin of the near list (the pairs the force loop tests every step) as a fraction of
-/// the neighbour skin: the list is filtered again from the neighbour list once pair
-/// distances may have shrunk by that much.
-pub const NEAR_FRACTION: f64 = 0.3;
+/// the larger diameter (at most half the skin): the list is filtered again from the
+/// neighbour list once pair distances may have shrunk by that much. Measured optimum
+/// (cachegrind, paper default state): 0.1; 0.075 and 0.13 cost about 1% more.
+pub const NEAR_FRACTION: f64 = 0.1;
 
-/// Default neighbour skin as a fraction of the largest diameter.
-pub const DEFAULT_SKIN_FRACTION: f64 = 0.25;
+/// Default neighbour skin as a fraction of the largest diameter. With the near list the
+/// cost is flat from 0.35 to 0.6 (cachegrind at (0.30, 0.25) and (0.30, 0.55)); 0.35 keeps
+/// the two lists small: 3.8 + 2.7 pairs per particle at the paper's densest point
+/// (0.05, 0.80), 6,621 particles, within the 49,152 pairs of an 8,192-particle system.
+pub const DEFAULT_SKIN_FRACTION: f64 = 0.35;
 
 impl<const D: usize, const N: usize, const G: usize, const P: usize> Default
     for System<D, N, G, P>
