@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::files::{read_json, write_json};
 use crate::plot::Format;
 use crate::progress::{clock, Style};
-use crate::run::{execute, RunSummary, SeriesArgs};
+use crate::run::{execute_with, Checkpointing, RunSummary, SeriesArgs, Start};
 use crate::setup::Setup;
 use crate::sweep::{self, GridSpec, MapArgs, Preset, SweepOptions, Value};
 use crate::Failure;
@@ -196,7 +196,12 @@ pub fn command(a: &PaperArgs) -> Result<(), Failure> {
                 .map(|s| s.setup == setup)
                 .unwrap_or(false);
             if !done {
-                execute(&setup, Some(fig4_times), &dir, &formats, true)?;
+                // A killed `paper` run picks Fig. 4 up from its last checkpoint.
+                let resume = Checkpointing {
+                    start: Start::Resume,
+                    ..Checkpointing::default()
+                };
+                execute_with(&setup, Some(fig4_times), &dir, &formats, true, &resume)?;
             }
             Ok(t.elapsed().as_secs_f64())
         })

@@ -695,30 +695,12 @@ pub fn command(a: &RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Run `setup` into `dir`: the series CSV, snapshots and `summary.json` (written last, so
-/// its presence means the run finished), with a checkpoint every minute of wall time; any
-/// checkpoint already there is discarded.
-pub fn execute(
-    setup: &Setup,
-    snapshots: Option<Vec<f64>>,
-    dir: &Path,
-    formats: &[Format],
-    quiet: bool,
-) -> Result<RunSummary, Failure> {
-    execute_with(
-        setup,
-        snapshots,
-        dir,
-        formats,
-        quiet,
-        &Checkpointing::default(),
-    )
-}
-
 const SUMMARY: &str = "summary.json";
 
-/// [`execute`] with the given checkpoints and start (see [`Start`]). Nothing in `dir` is
-/// changed before a checkpoint to continue from, and the series CSV it covers, are checked.
+/// Run `setup` into `dir`: the series CSV, snapshots and `summary.json` (written last, so
+/// its presence means the run finished), with the given checkpoints and start (see
+/// [`Start`]). Nothing in `dir` is changed before a checkpoint to continue from, and the
+/// series CSV it covers, are checked.
 pub fn execute_with(
     setup: &Setup,
     snapshots: Option<Vec<f64>>,
