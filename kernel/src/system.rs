@@ -603,35 +603,43 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             let near = law.reach * blocks_per_cm + 2.0;
             near_sq[t] = near * near;
         }
+        // Per picked pair of a chunk: its place in the chunk and its fixed-point offset.
         let mut touching = [0u8; CHUNK];
+        let mut offsets = [[0i64; D]; CHUNK];
         for (owner_chunk, partner_chunk) in owners.chunks(CHUNK).zip(partners.chunks(CHUNK)) {
             let mut m = 0;
             let near = |k: usize| {
                 let owner = owner_chunk[k];
                 let (i, j) = ((owner & OWNER_MASK) as usize, partner_chunk[k] as usize);
+                let mut off = [0i64; D];
                 let mut d_sq = 0.0;
                 for a in 0..D {
-                    let d = Spread::<D>::block(Torus::offset(pos[i][a], pos[j][a]));
+                    off[a] = Torus::offset(pos[i][a], pos[j][a]);
+                    let d = Spread::<D>::block(off[a]);
                     d_sq += d * d;
                 }
-                d_sq <= near_sq[(owner >> OWNER_BITS) as usize]
+                (d_sq <= near_sq[(owner >> OWNER_BITS) as usize], off)
             };
             let len = owner_chunk.len();
             let mut k = 0;
             while k + 2 <= len {
-                let (n0, n1) = (near(k), near(k + 1));
+                let ((n0, o0), (n1, o1)) = (near(k), near(k + 1));
                 // m <= k < CHUNK.
                 touching[m % CHUNK] = k as u8;
+                offsets[m % CHUNK] = o0;
                 m += n0 as usize;
                 touching[m % CHUNK] = (k + 1) as u8;
+                offsets[m % CHUNK] = o1;
                 m += n1 as usize;
                 k += 2;
             }
             if k < len {
+                let (n0, o0) = near(k);
                 touching[m % CHUNK] = k as u8;
-                m += near(k) as usize;
+                offsets[m % CHUNK] = o0;
+                m += n0 as usize;
             }
-            for &k in &touching[..m] {
+            for (&k, off) in touching[..m].iter().zip(&offsets[..m]) {
                 let owner = owner_chunk[k as usize];
                 let (i, j) = (
                     (owner & OWNER_MASK) as usize,
@@ -639,7 +647,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 );
                 let mut dr = [0.0; D];
                 for a in 0..D {
-                    dr[a] = Torus::offset(pos[i][a], pos[j][a]) as f64 * unit;
+                    dr[a] = off[a] as f64 * unit;
                 }
                 let d_sq = squared_length(dr);
                 let law = &laws_flat[(owner >> OWNER_BITS) as usize];
