@@ -286,7 +286,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         // cell (ascending index within a cell) and `cell_head[c]` is the end of cell c in it.
         self.sort_by_cell(pos, side);
         for i in 0..n {
-            self.cell_next[self.row_end[i] as usize] = i as u32; // row_end: scratch until rebuilt
+            // row_end: scratch until rebuilt. The entry carries the species in its top bit.
+            self.cell_next[self.row_end[i] as usize] = i as u32 | ((species[i] as u32 & 1) << 31);
         }
         // Squared cutoffs in blocks of 2^32 units (see `Spread`), widened by two blocks:
         // the test on the offsets' high halves then keeps every pair within reach + skin
@@ -355,7 +356,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
                     qi,
                     &cutoff_sq[si],
                     pos,
-                    species,
                     &mut self.partners,
                     end,
                 );
@@ -483,30 +483,30 @@ fn cell_of<const D: usize>(q: &[u64; D], side: usize) -> usize {
     c
 }
 
-/// Append to `partners` (from slot `end`) the candidates j of `run` that are partners of
-/// particle i: j > i and within the squared cutoff for j's species, in blocks. Branch-free:
-/// every candidate is written and kept only if it qualifies (the tests are as good as
-/// random); the last slot of `partners` is scratch. Returns the new end.
+/// Append to `partners` (from slot `end`) the candidates j of `run` (entries j | s_j << 31)
+/// that are partners of particle i: j > i and within the squared cutoff for j's species,
+/// in blocks. Branch-free: every candidate is written and kept only if it qualifies (the
+/// tests are as good as random); the last slot of `partners` is scratch. Returns the new
+/// end.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn scan_run<const D: usize, const P: usize>(
     run: &[u32],
     i: usize,
     qi: [u64; D],
     cutoff_sq: &[f64; 2],
     pos: &[[u64; D]],
-    species: &[u8],
     partners: &mut [u32; P],
     mut end: usize,
 ) -> usize {
-    for &j in run {
+    for &entry in run {
+        let j = entry & !(1 << 31);
         let ju = j as usize;
         let mut d_sq = 0.0;
         for a in 0..D {
             let d = Spread::<D>::block(Torus::offset(qi[a], pos[ju][a]));
             d_sq += d * d;
         }
-        let keep = (ju > i) & (d_sq <= cutoff_sq[(species[ju] & 1) as usize]);
+        let keep = (ju > i) & (d_sq <= cutoff_sq[(entry >> 31) as usize]);
         partners[end.min(P - 1)] = j;
         end += keep as usize;
     }
