@@ -446,7 +446,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         // (The lower end is kept negated: a max compiles to one instruction, this min not.)
         let mut move_lo_neg = [f64::NEG_INFINITY; D];
         let mut move_hi = [f64::NEG_INFINITY; D];
-        let mut total = 0.0;
+        let mut total = [0.0; D];
         let (vel, force) = (&mut self.vel[..n], &mut self.force[..n]);
         let (pos, species) = (&mut self.pos[..n], &self.species[..n]);
         let reference = &self.nbr.reference[..n];
@@ -467,7 +467,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 va += kick;
                 vel[i][a] = va;
                 let x = va * dt_per_quantum;
-                total += libm::fabs(x);
+                total[a] += libm::fabs(x);
                 move_lo_neg[a] = if move_lo_neg[a] > -x {
                     move_lo_neg[a]
                 } else {
@@ -487,7 +487,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             let width = move_hi[a] + move_lo_neg[a] + 1.0;
             moved_sq += width * width;
         }
-        if !(total.is_finite() && longest <= max_move) {
+        let finite = total.iter().fold(0.0, |t, a| t + a).is_finite();
+        if !(finite && longest <= max_move) {
             if CLOSE && self.vel[..n].iter().flatten().any(|v| !v.is_finite()) {
                 // The closing kick of the step just computed went wrong.
                 return Err(self.non_finite());
