@@ -12,6 +12,7 @@
 //! only a superset of the contacts, traversed in a fixed order.
 
 use crate::contact::PairLaw;
+use crate::system::slot;
 use crate::torus::Torus;
 
 /// Fixed-capacity cell list and Verlet list for up to `N` particles in up to `G` cells,
@@ -123,8 +124,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
     /// reach + `margin` widened by two blocks. It then holds every pair that can touch until
     /// pair distances have shrunk by `margin` in all. Without room for it after the list
     /// the whole list serves.
-    pub fn filter_near(&mut self, pos: &[[u64; D]], near_sq: &[f64; 4], margin: f64) {
-        let pairs = self.pair_count(pos.len());
+    pub fn filter_near(
+        &mut self,
+        pos: &[[u64; D]; N],
+        len: usize,
+        near_sq: &[f64; 4],
+        margin: f64,
+    ) {
+        let pairs = self.pair_count(len);
         self.near_slack = margin;
         // The last slot is scratch for the branch-free writes; it must lie past the list.
         if pairs + 1 >= P {
@@ -137,7 +144,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             let i = (owner & OWNER_MASK) as usize;
             let mut d_sq = 0.0;
             for a in 0..D {
-                let d = Spread::<D>::block(Torus::offset(pos[i][a], pos[j as usize][a]));
+                let d =
+                    Spread::<D>::block(Torus::offset(slot(pos, i)[a], slot(pos, j as usize)[a]));
                 d_sq += d * d;
             }
             let slot = end.min(P - 1);
@@ -234,13 +242,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         off
     }
 
-    /// Rebuild the list for `pos[..len]` with the given skin. If the pair storage would
+    /// Rebuild the list for the first `species.len()` particles of `pos` with the given
+    /// skin. If the pair storage would
     /// overflow, the list is rebuilt with skin 0 (exact for these positions, so the next
     /// step rebuilds again) and `fallbacks` counts it. Returns the number of pairs listed,
     /// or the index of the particle at which even the touching pairs overflowed `P`.
     pub fn build(
         &mut self,
-        pos: &[[u64; D]],
+        pos: &[[u64; D]; N],
         species: &[u8],
         torus: &Torus,
         laws: &[[PairLaw; 2]; 2],
@@ -265,14 +274,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
 
     fn try_build(
         &mut self,
-        pos: &[[u64; D]],
+        pos: &[[u64; D]; N],
         species: &[u8],
         torus: &Torus,
         laws: &[[PairLaw; 2]; 2],
         max_reach: f64,
         skin: f64,
     ) -> Result<usize, usize> {
-        let n = pos.len();
+        let n = species.len().min(N);
         // Cells half a cutoff wide, searched two cells out, cover the cutoff with less area
         // than cells a cutoff wide searched one out (a 2.5 x 2.5 instead of a 3 x 3 cutoff
         // square, about 30% fewer candidates), as long as the grid has five cells a side.
@@ -284,7 +293,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         self.cells_per_side = side;
         // Counting sort of the particles by cell: afterwards `order` lists them cell by
         // cell (ascending index within a cell) and `cell_head[c]` is the end of cell c in it.
-        self.sort_by_cell(pos, side);
+        self.sort_by_cell(&pos[..n], side);
         for i in 0..n {
             // row_end: scratch until rebuilt. The entry carries the species in its top bit.
             self.cell_next[self.row_end[i] as usize] = i as u32 | ((species[i] as u32 & 1) << 31);
@@ -374,7 +383,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             self.row_end[i] = end as u32;
         }
         let pairs = end;
-        self.reference[..n].copy_from_slice(pos);
+        self.reference[..n].copy_from_slice(&pos[..n]);
         self.held_skin = skin;
         Ok(pairs)
     }
@@ -489,12 +498,12 @@ fn cell_of<const D: usize>(q: &[u64; D], side: usize) -> usize {
 /// tests are as good as random); the last slot of `partners` is scratch. Returns the new
 /// end.
 #[inline(always)]
-fn scan_run<const D: usize, const P: usize>(
+fn scan_run<const D: usize, const N: usize, const P: usize>(
     run: &[u32],
     i: usize,
     qi: [u64; D],
     cutoff_sq: &[f64; 2],
-    pos: &[[u64; D]],
+    pos: &[[u64; D]; N],
     partners: &mut [u32; P],
     mut end: usize,
 ) -> usize {
@@ -503,7 +512,7 @@ fn scan_run<const D: usize, const P: usize>(
         let ju = j as usize;
         let mut d_sq = 0.0;
         for a in 0..D {
-            let d = Spread::<D>::block(Torus::offset(qi[a], pos[ju][a]));
+            let d = Spread::<D>::block(Torus::offset(qi[a], slot(pos, ju)[a]));
             d_sq += d * d;
         }
         let keep = (ju > i) & (d_sq <= cutoff_sq[(entry >> 31) as usize]);

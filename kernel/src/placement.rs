@@ -173,7 +173,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         for iteration in 0..=max_iterations {
             if !self.nbr.covers(&spread, self.torus.unit, &self.pos[..n]) {
                 if let Err(particle) = self.nbr.build(
-                    &self.pos[..n],
+                    &self.pos,
                     &self.species[..n],
                     &self.torus,
                     &laws,

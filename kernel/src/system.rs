@@ -351,7 +351,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     pub(crate) fn rebuild(&mut self) -> Result<(), Error> {
         let n = self.len;
         match self.nbr.build(
-            &self.pos[..n],
+            &self.pos,
             &self.species[..n],
             &self.torus,
             &self.laws,
@@ -381,8 +381,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             let near = (law.reach + margin) * blocks_per_cm + 2.0;
             near_sq[t] = near * near;
         }
-        self.nbr
-            .filter_near(&self.pos[..self.len], &near_sq, margin);
+        self.nbr.filter_near(&self.pos, self.len, &near_sq, margin);
     }
 
     /// Advance `steps` steps. On an error the system stops (later calls answer
@@ -580,13 +579,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let p = &self.params;
         let stiffness = p.stiffness;
         let unit = self.torus.unit;
-        let (pos, vel) = (&self.pos[..n], &self.vel[..n]);
-        let force = &mut self.force[..n];
+        // Whole arrays, read through `slot`: the listed indices are below n <= N.
+        let (pos, vel) = (&self.pos, &self.vel);
+        let force = &mut self.force;
         let [[ll, ls], [sl, ss]] = self.laws;
         let laws_flat = [ll, ls, sl, ss];
         let near = self.nbr.near_from..self.nbr.near_to;
         let (owners, partners) = (&self.nbr.owners[near.clone()], &self.nbr.partners[near]);
-        force.fill([0.0; D]);
+        force[..n].fill([0.0; D]);
         let mut contacts = 0u64;
         let mut deepest = 0.0f64;
         // The listed pairs in order (rows ascending, partners ascending), in chunks: first
@@ -615,7 +615,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 let mut off = [0i64; D];
                 let mut d_sq = 0.0;
                 for a in 0..D {
-                    off[a] = Torus::offset(pos[i][a], pos[j][a]);
+                    off[a] = Torus::offset(slot(pos, i)[a], slot(pos, j)[a]);
                     let d = Spread::<D>::block(off[a]);
                     d_sq += d * d;
                 }
@@ -655,7 +655,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 let relative_velocity = || {
                     let mut dv = [0.0; D];
                     for a in 0..D {
-                        dv[a] = vel[i][a] - vel[j][a];
+                        dv[a] = slot(vel, i)[a] - slot(vel, j)[a];
                     }
                     dv
                 };
@@ -665,8 +665,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                         contacts += 1;
                         deepest = if overlap > deepest { overlap } else { deepest };
                         for a in 0..D {
-                            force[i][a] += f[a];
-                            force[j][a] -= f[a];
+                            slot_mut(force, i)[a] += f[a];
+                            slot_mut(force, j)[a] -= f[a];
                         }
                     }
                     Contact::TooDeep(overlap) => {
@@ -919,6 +919,30 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::
             .field("skin", &self.skin)
             .field("counters", &self.counters)
             .finish_non_exhaustive()
+    }
+}
+
+/// Entry `i` of a full-capacity array, for an `i` the caller knows to be below `N`. When
+/// `N` is a power of two the index is masked rather than checked (the same entry, without
+/// a compare and branch per access in the force loop); otherwise it is checked as usual.
+#[inline(always)]
+pub(crate) fn slot<T, const N: usize>(array: &[T; N], i: usize) -> &T {
+    debug_assert!(i < N);
+    if N.is_power_of_two() {
+        &array[i & (N - 1)]
+    } else {
+        &array[i]
+    }
+}
+
+/// [`slot`] for writing.
+#[inline(always)]
+pub(crate) fn slot_mut<T, const N: usize>(array: &mut [T; N], i: usize) -> &mut T {
+    debug_assert!(i < N);
+    if N.is_power_of_two() {
+        &mut array[i & (N - 1)]
+    } else {
+        &mut array[i]
     }
 }
 
