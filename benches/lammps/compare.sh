@@ -15,7 +15,8 @@
 # shaketray runs twice: the portable build (x86-64 baseline, what `cargo build --release`
 # gives) and one with RUSTFLAGS="-C target-cpu=native" (in target/native). The two must
 # end in the same state hash, which the script checks: no CPU-specific path may change a
-# result. Set NATIVE=0 to skip the native build.
+# result. Set NATIVE=0 to skip the native build. Each engine runs REPEAT times (default 3)
+# per point, taking turns, and the medians are compared.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 steps=${1:-20000}
@@ -30,6 +31,7 @@ if ! command -v lmp >/dev/null 2>&1; then
     exit 1
 fi
 native=${NATIVE:-1}
+repeat=${REPEAT:-3}
 cargo build --release --quiet -p shaketray-kernel --example timing
 timing=target/release/examples/timing
 if [ "$native" = 1 ]; then
@@ -44,31 +46,42 @@ ns_of() { sed -E 's/.* ([0-9.]+) ns\/particle-step.*/\1/' <<<"$1"; }
 hash_of() { sed -E 's/.*hash (0x[0-9a-f]+).*/\1/' <<<"$1"; }
 printf '%-12s %6s %6s %10s %10s %10s %7s %7s\n' "rho_L,rho_S" "N" "steps" "shaketray" "native" \
     "LAMMPS" "ratio" "native"
+median() { python3 -c "import statistics, sys; print(f'{statistics.median(map(float, sys.argv[1:])):.2f}')" "$@"; }
 for ((k = 0; k < ${#points[@]}; k += 2)); do
     rl=${points[k]} rs=${points[k+1]}
     "$timing" export "$rl" "$rs" 1 "$w" "$work/state.data" 2>/dev/null
-    ours=$("$timing" run "$work/state.data" "$steps")
-    n=$(sed -E 's/^shaketray: ([0-9]+) particles.*/\1/' <<<"$ours")
-    ours_ns=$(ns_of "$ours")
-    native_ns=-
-    if [ "$native" = 1 ]; then
-        theirs=$("$timing_native" run "$work/state.data" "$steps")
-        native_ns=$(ns_of "$theirs")
-        if [ "$(hash_of "$ours")" != "$(hash_of "$theirs")" ]; then
-            echo "error: target-cpu=native changed the result at ($rl, $rs):" \
-                "$(hash_of "$ours") vs $(hash_of "$theirs")" >&2
-            exit 1
+    ours_all=() native_all=() lmp_all=()
+    # The engines take turns, so that a slow spell of the machine falls on all of them.
+    for ((r = 0; r < repeat; r++)); do
+        ours=$("$timing" run "$work/state.data" "$steps")
+        n=$(sed -E 's/^shaketray: ([0-9]+) particles.*/\1/' <<<"$ours")
+        ours_all+=("$(ns_of "$ours")")
+        if [ "$native" = 1 ]; then
+            theirs=$("$timing_native" run "$work/state.data" "$steps")
+            native_all+=("$(ns_of "$theirs")")
+            if [ "$(hash_of "$ours")" != "$(hash_of "$theirs")" ]; then
+                echo "error: target-cpu=native changed the result at ($rl, $rs):" \
+                    "$(hash_of "$ours") vs $(hash_of "$theirs")" >&2
+                exit 1
+            fi
         fi
-    fi
-    (cd "$work" && lmp -in "$OLDPWD/tests/lammps/in.crosscheck" -var data state.data -var nsteps "$steps" \
-        -var dumpevery "$steps" -var dumpfile dump.txt -var skin "$lammps_skin" -log none -screen lmp.out >/dev/null)
-    loop=$(sed -nE 's/^Loop time of ([0-9.e+-]+) on 1 procs.*/\1/p' "$work/lmp.out")
-    lmp_ns=$(python3 -c "print(f'{$loop * 1e9 / ($steps * $n):.2f}')")
+        (cd "$work" && lmp -in "$OLDPWD/tests/lammps/in.crosscheck" -var data state.data \
+            -var nsteps "$steps" -var dumpevery "$steps" -var dumpfile dump.txt \
+            -var skin "$lammps_skin" -log none -screen lmp.out >/dev/null)
+        loop=$(sed -nE 's/^Loop time of ([0-9.e+-]+) on 1 procs.*/\1/p' "$work/lmp.out")
+        lmp_all+=("$(python3 -c "print($loop * 1e9 / ($steps * $n))")")
+    done
+    ours_ns=$(median "${ours_all[@]}")
+    lmp_ns=$(median "${lmp_all[@]}")
     ratio=$(python3 -c "print(f'{$lmp_ns / $ours_ns:.2f}x')")
-    native_ratio=-
-    [ "$native" = 1 ] && native_ratio=$(python3 -c "print(f'{$lmp_ns / $native_ns:.2f}x')")
+    native_ns=- native_ratio=-
+    if [ "$native" = 1 ]; then
+        native_ns=$(median "${native_all[@]}")
+        native_ratio=$(python3 -c "print(f'{$lmp_ns / $native_ns:.2f}x')")
+    fi
     printf '%-12s %6s %6s %7s ns %7s ns %7s ns %7s %7s\n' "$rl,$rs" "$n" "$steps" "$ours_ns" \
         "$native_ns" "$lmp_ns" "$ratio" "$native_ratio"
 done
-echo "(ns per particle-step; ratio = LAMMPS time / shaketray time; native = the same code"
-echo " built with -C target-cpu=native, checked to end in the same state hash)"
+echo "(ns per particle-step, medians of $repeat runs each, the engines taking turns; ratio ="
+echo " LAMMPS time / shaketray time; native = the same code built with -C target-cpu=native,"
+echo " checked to end in the same state hash)"
