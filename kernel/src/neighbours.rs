@@ -334,13 +334,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             let qi = pos[i];
             let si = (species[i] & 1) as usize;
             let start = end;
-            // The stencil's cells as at most 25 runs; along x the cells of a stencil row
-            // are one run unless the row wraps.
-            let mut runs = [(0usize, 0usize); 25];
-            let mut count = 0;
+            // The stencil's cells, row by row; along x the cells of a stencil row are one
+            // run of the sorted order unless the row wraps.
             let hx = Torus::bin(qi[0], side);
             let rows = if D == 1 { 1 } else { offsets.len() };
             let whole_row = offsets.len() == 2 * reach + 1 && hx >= reach && hx + reach < side;
+            let cut = &cutoff_sq[si];
             for r in 0..rows {
                 let row = if D == 1 {
                     0
@@ -348,26 +347,15 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
                     side * wrap(Torus::bin(qi[D - 1], side) + offsets[r])
                 };
                 if whole_row {
-                    runs[count] = run_of(row + hx - reach, row + hx + reach);
-                    count += 1;
+                    let (from, to) = run_of(row + hx - reach, row + hx + reach);
+                    end = scan_run(&order[from..to], i, qi, cut, pos, &mut self.partners, end);
                 } else {
                     for &o in offsets {
                         let c = row + wrap(hx + o);
-                        runs[count] = run_of(c, c);
-                        count += 1;
+                        let (from, to) = run_of(c, c);
+                        end = scan_run(&order[from..to], i, qi, cut, pos, &mut self.partners, end);
                     }
                 }
-            }
-            for &(from, to) in &runs[..count] {
-                end = scan_run(
-                    &order[from..to],
-                    i,
-                    qi,
-                    &cutoff_sq[si],
-                    pos,
-                    &mut self.partners,
-                    end,
-                );
             }
             // The last slot is scratch for the branch-free writes.
             if end >= P {
