@@ -6,11 +6,13 @@
 #    and the Rust kernel's all equal paper_2d.steps_1000.hash in tests/golden/values.txt;
 #  - ffi/tests/c/abi_test.c (bad input of every kind) and the C and C++ examples run under
 #    valgrind memcheck with zero errors and no leaks;
+#  - the same C and C++ programs built with -fsanitize=address,undefined against
+#    libshaketray.a run with no ASan, LSan or UBSan report (ffi/tests/sanitizers.sh);
 #  - a snapshot written after N steps by Rust, C, C++ or Python and restored in a fresh
 #    process by each of them continues to exactly the uninterrupted 2N-step state, in 2D
 #    and 1D (ffi/tests/snapshot_across.sh);
 #  - the Python tests (python/tests) pass.
-# Installs valgrind, numpy and pytest when they are missing.
+# Installs valgrind, numpy and pytest (and the sanitizer runtimes) when they are missing.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -85,6 +87,9 @@ for who in rust c_static c_dynamic cpp python; do
 done
 printf '%-10s %s\n' golden "$golden"
 [ "$status" = 0 ] || { echo "the hashes differ from the golden value" >&2; exit 1; }
+
+sub "the C ABI tests and the C and C++ examples under ASan, LSan and UBSan"
+bash ffi/tests/sanitizers.sh
 
 sub "snapshots across processes and languages: N + N = 2N"
 bash ffi/tests/snapshot_across.sh
