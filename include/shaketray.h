@@ -501,9 +501,10 @@ shaketray_status shaketray_new_explicit(const struct shaketray_params *params,
  * heap: `memory` must be `memory_size` bytes, at least the size and aligned to the
  * alignment that `shaketray_system_size(params->dimension, capacity, ...)` gives. The
  * library zeroes that much of it and never allocates. On success `*out` is the handle
- * (equal to `memory`); it lives until `shaketray_free`, after which the memory is the
- * caller's again (and calls on the stale handle answer `SHAKETRAY_STATUS_BAD_HANDLE`
- * while the memory is unchanged). The memory must stay valid and unmoved meanwhile.
+ * (equal to `memory`), on failure NULL. The handle lives until `shaketray_free`, after
+ * which the memory is the caller's again (and calls on the stale handle answer
+ * `SHAKETRAY_STATUS_BAD_HANDLE` while the memory is unchanged). The memory must stay
+ * valid and unmoved meanwhile.
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_INVALID_PARAMS`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`,
@@ -535,8 +536,10 @@ shaketray_status shaketray_free(struct shaketray_system *sys);
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
- * `SHAKETRAY_STATUS_INVALID_ARGUMENT`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` or
- * `SHAKETRAY_STATUS_PLACEMENT_FAILED`.
+ * `SHAKETRAY_STATUS_INVALID_ARGUMENT`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`,
+ * `SHAKETRAY_STATUS_PLACEMENT_FAILED` or `SHAKETRAY_STATUS_SIMULATION_FAILED` (the
+ * first force evaluation of the placed state failed: forces that overflow, e.g. a tray
+ * speed 2 pi A nu past the largest double).
  */
 shaketray_status shaketray_set_area_fractions(struct shaketray_system *sys,
                                               double rho_large,
@@ -549,8 +552,10 @@ shaketray_status shaketray_set_area_fractions(struct shaketray_system *sys,
  * first). On failure the system may be left empty.
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
- * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` or
- * `SHAKETRAY_STATUS_PLACEMENT_FAILED`.
+ * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`,
+ * `SHAKETRAY_STATUS_PLACEMENT_FAILED` (also at once for counts that cannot fit: more
+ * disc area than the densest packing, more diameter than the line) or
+ * `SHAKETRAY_STATUS_SIMULATION_FAILED` (as for `shaketray_set_area_fractions`).
  */
 shaketray_status shaketray_set_random(struct shaketray_system *sys,
                                       size_t n_large,
@@ -564,8 +569,10 @@ shaketray_status shaketray_set_random(struct shaketray_system *sys,
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
- * `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` or `SHAKETRAY_STATUS_PLACEMENT_FAILED` (the block
- * does not fit on the line).
+ * `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`, `SHAKETRAY_STATUS_PLACEMENT_FAILED` (the block
+ * does not fit on the line) or `SHAKETRAY_STATUS_SIMULATION_FAILED` (the block's first
+ * force evaluation failed: overlapping particles where the line is too long for the
+ * fixed-point positions to separate them, or forces that overflow).
  */
 shaketray_status shaketray_set_block(struct shaketray_system *sys, size_t n_large, size_t n_small);
 
@@ -789,13 +796,18 @@ shaketray_status shaketray_snapshot_write(struct shaketray_system *sys,
  * by `shaketray_snapshot_write` or the Rust kernel. Stepping on is bit-identical to never
  * having stopped. The snapshot brings its physical parameters; the handle keeps its
  * meter window and placement options. Everything is checked before anything is changed:
- * a refused snapshot leaves the system as it was. The 1D meter restarts empty at the
+ * a snapshot refused with a `SHAKETRAY_STATUS_SNAPSHOT_*` status leaves the system as it
+ * was. The one exception is `SHAKETRAY_STATUS_SIMULATION_FAILED`: the particles in
+ * contact overflow this system's pair storage, which shows only once the state is loaded
+ * (hundreds of particles piled on one point: no state a run reaches); the system is then
+ * left empty (not ready). The 1D meter restarts empty at the
  * restored step, so its averages equal an uninterrupted run's only when the snapshot was
  * taken no later than the window's start tau (the usual case: checkpoint the transient).
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_SNAPSHOT_TRUNCATED`,
- * `SHAKETRAY_STATUS_SNAPSHOT_CORRUPT` or `SHAKETRAY_STATUS_SNAPSHOT_INCOMPATIBLE`.
+ * `SHAKETRAY_STATUS_SNAPSHOT_CORRUPT`, `SHAKETRAY_STATUS_SNAPSHOT_INCOMPATIBLE` or
+ * `SHAKETRAY_STATUS_SIMULATION_FAILED` (see above).
  */
 shaketray_status shaketray_snapshot_restore(struct shaketray_system *sys,
                                             const uint8_t *buf,

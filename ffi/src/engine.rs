@@ -348,7 +348,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
     }
 
     fn step(&mut self, steps: u64) -> Result<(), Error> {
-        if !self.meter.samples_each_step() {
+        // Zero steps too answer NotReady on a stopped system, as the kernel does.
+        if !self.meter.samples_each_step() || !self.sys.is_ready() {
             return self.sys.step(steps);
         }
         for _ in 0..steps {
@@ -417,9 +418,10 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
         match self.sys.restore_snapshot(buf) {
             Ok(()) => {}
             Err(e) => {
-                // A refused snapshot changes nothing; one that failed while loading left
-                // the system empty.
-                if !self.sys.is_ready() {
+                // A refused snapshot changes nothing (the meter of a system stopped by a
+                // failed step included); one that failed while loading (Crowded) left the
+                // system empty.
+                if !matches!(e, Error::Snapshot(_)) {
                     self.meter = M::off();
                 }
                 return Err(e);

@@ -23,7 +23,7 @@ use core::ffi::{c_char, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use shaketray_kernel::system::DEFAULT_OVERLAP_LIMIT;
-use shaketray_kernel::{Counts, Params, PlacementOptions, Species, SpeciesParams};
+use shaketray_kernel::{Counts, Error, Params, PlacementOptions, Species, SpeciesParams};
 
 use engine::{Config, Engine, Head, Init, Reading};
 use message::{fail, panic_failure, record_thread, thread_message, Failure};
@@ -594,8 +594,28 @@ unsafe fn create<A>(
     })
 }
 
-fn set_random(e: &mut dyn Engine, counts: Counts, seed: u64) -> Result<(), Failure> {
-    Ok(e.set_state(&Init::Random { counts, seed })?)
+/// `given`: the caller gave the counts (`shaketray_*_random`), not area fractions.
+fn set_random(e: &mut dyn Engine, counts: Counts, seed: u64, given: bool) -> Result<(), Failure> {
+    match e.set_state(&Init::Random { counts, seed }) {
+        // Counts that cannot fit (more disc area than the densest packing, more diameter
+        // than the line) are refused before any relaxation; the kernel words it as an area
+        // fraction, which these callers never gave: a placement that cannot succeed.
+        Err(Error::AreaFraction { value, .. }) if given => {
+            let space = if e.head().config.dimension == 1 {
+                "line"
+            } else {
+                "box"
+            };
+            Err(fail!(
+                PlacementFailed,
+                "N_L = {} and N_S = {} particles cannot be placed: they would cover {value} \
+                 of the {space}, more than the densest packing",
+                counts.large,
+                counts.small
+            ))
+        }
+        other => Ok(other?),
+    }
 }
 
 fn set_block(e: &mut dyn Engine, counts: Counts) -> Result<(), Failure> {
@@ -945,7 +965,7 @@ pub unsafe extern "C" fn shaketray_new_area_fractions(
             let counts = counts_for_area_fractions(cfg, rho_large, rho_small)?;
             Ok((counts.total(), counts))
         },
-        |e, counts| set_random(e, counts, seed),
+        |e, counts| set_random(e, counts, seed, false),
     )
 }
 
@@ -968,7 +988,7 @@ pub unsafe extern "C" fn shaketray_new_random(
             let counts = total(n_large, n_small)?;
             Ok((counts.total(), counts))
         },
-        |e, counts| set_random(e, counts, seed),
+        |e, counts| set_random(e, counts, seed, true),
     )
 }
 
@@ -1021,9 +1041,10 @@ pub unsafe extern "C" fn shaketray_new_explicit(
 /// heap: `memory` must be `memory_size` bytes, at least the size and aligned to the
 /// alignment that `shaketray_system_size(params->dimension, capacity, ...)` gives. The
 /// library zeroes that much of it and never allocates. On success `*out` is the handle
-/// (equal to `memory`); it lives until `shaketray_free`, after which the memory is the
-/// caller's again (and calls on the stale handle answer `SHAKETRAY_STATUS_BAD_HANDLE`
-/// while the memory is unchanged). The memory must stay valid and unmoved meanwhile.
+/// (equal to `memory`), on failure NULL. The handle lives until `shaketray_free`, after
+/// which the memory is the caller's again (and calls on the stale handle answer
+/// `SHAKETRAY_STATUS_BAD_HANDLE` while the memory is unchanged). The memory must stay
+/// valid and unmoved meanwhile.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_INVALID_PARAMS`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`,
@@ -1099,8 +1120,10 @@ pub unsafe extern "C" fn shaketray_free(sys: *mut shaketray_system) -> shaketray
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
-/// `SHAKETRAY_STATUS_INVALID_ARGUMENT`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` or
-/// `SHAKETRAY_STATUS_PLACEMENT_FAILED`.
+/// `SHAKETRAY_STATUS_INVALID_ARGUMENT`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`,
+/// `SHAKETRAY_STATUS_PLACEMENT_FAILED` or `SHAKETRAY_STATUS_SIMULATION_FAILED` (the
+/// first force evaluation of the placed state failed: forces that overflow, e.g. a tray
+/// speed 2 pi A nu past the largest double).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_set_area_fractions(
     sys: *mut shaketray_system,
@@ -1110,7 +1133,7 @@ pub unsafe extern "C" fn shaketray_set_area_fractions(
 ) -> shaketray_status {
     run_on(sys, |e| {
         let counts = counts_for_area_fractions(&e.head().config, rho_large, rho_small)?;
-        set_random(e, counts, seed)
+        set_random(e, counts, seed, false)
     })
 }
 
@@ -1119,8 +1142,10 @@ pub unsafe extern "C" fn shaketray_set_area_fractions(
 /// first). On failure the system may be left empty.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
-/// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` or
-/// `SHAKETRAY_STATUS_PLACEMENT_FAILED`.
+/// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`,
+/// `SHAKETRAY_STATUS_PLACEMENT_FAILED` (also at once for counts that cannot fit: more
+/// disc area than the densest packing, more diameter than the line) or
+/// `SHAKETRAY_STATUS_SIMULATION_FAILED` (as for `shaketray_set_area_fractions`).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_set_random(
     sys: *mut shaketray_system,
@@ -1128,7 +1153,7 @@ pub unsafe extern "C" fn shaketray_set_random(
     n_small: usize,
     seed: u64,
 ) -> shaketray_status {
-    run_on(sys, |e| set_random(e, total(n_large, n_small)?, seed))
+    run_on(sys, |e| set_random(e, total(n_large, n_small)?, seed, true))
 }
 
 /// Replace the state by the 1D unmixed block (1D only): L centres one D_L apart from
@@ -1137,8 +1162,10 @@ pub unsafe extern "C" fn shaketray_set_random(
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
-/// `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` or `SHAKETRAY_STATUS_PLACEMENT_FAILED` (the block
-/// does not fit on the line).
+/// `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`, `SHAKETRAY_STATUS_PLACEMENT_FAILED` (the block
+/// does not fit on the line) or `SHAKETRAY_STATUS_SIMULATION_FAILED` (the block's first
+/// force evaluation failed: overlapping particles where the line is too long for the
+/// fixed-point positions to separate them, or forces that overflow).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_set_block(
     sys: *mut shaketray_system,
@@ -1513,6 +1540,10 @@ pub unsafe extern "C" fn shaketray_snapshot_write(
         let needed = e.snapshot_size();
         put_opt(size, "size", needed)?;
         if let Some(buf) = out_buffer(buf, len, needed, "buf")? {
+            // Refuse before touching the caller's bytes: outputs are written on success only.
+            if !e.is_ready() {
+                return Err(Error::NotReady.into());
+            }
             // The caller's bytes may be uninitialised: zero them before lending them out.
             core::ptr::write_bytes(buf, 0, needed);
             let slice = core::slice::from_raw_parts_mut(buf, needed);
@@ -1526,13 +1557,18 @@ pub unsafe extern "C" fn shaketray_snapshot_write(
 /// by `shaketray_snapshot_write` or the Rust kernel. Stepping on is bit-identical to never
 /// having stopped. The snapshot brings its physical parameters; the handle keeps its
 /// meter window and placement options. Everything is checked before anything is changed:
-/// a refused snapshot leaves the system as it was. The 1D meter restarts empty at the
+/// a snapshot refused with a `SHAKETRAY_STATUS_SNAPSHOT_*` status leaves the system as it
+/// was. The one exception is `SHAKETRAY_STATUS_SIMULATION_FAILED`: the particles in
+/// contact overflow this system's pair storage, which shows only once the state is loaded
+/// (hundreds of particles piled on one point: no state a run reaches); the system is then
+/// left empty (not ready). The 1D meter restarts empty at the
 /// restored step, so its averages equal an uninterrupted run's only when the snapshot was
 /// taken no later than the window's start tau (the usual case: checkpoint the transient).
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_SNAPSHOT_TRUNCATED`,
-/// `SHAKETRAY_STATUS_SNAPSHOT_CORRUPT` or `SHAKETRAY_STATUS_SNAPSHOT_INCOMPATIBLE`.
+/// `SHAKETRAY_STATUS_SNAPSHOT_CORRUPT`, `SHAKETRAY_STATUS_SNAPSHOT_INCOMPATIBLE` or
+/// `SHAKETRAY_STATUS_SIMULATION_FAILED` (see above).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_snapshot_restore(
     sys: *mut shaketray_system,

@@ -707,3 +707,117 @@ fn systems_of_262144_particles() {
         assert_eq!(shaketray_mean_large_spacing(sys.0, &mut x), St::NoValue);
     }
 }
+
+/// What the C ABI fuzz target found (kernel/fuzz/README.md, C1-C7), as plain tests.
+#[test]
+fn fuzz_findings_stay_fixed() {
+    let (p1, p2) = (defaults(1), defaults(2));
+    let explicit = |p: &shaketray_params, species: &[u8], x: &[f64], v: &[f64]| {
+        let mut sys = null_mut();
+        let s = unsafe {
+            shaketray_new_explicit(
+                p,
+                species.len(),
+                species.as_ptr(),
+                x.as_ptr(),
+                v.as_ptr(),
+                0,
+                &mut sys,
+            )
+        };
+        assert_eq!(s, St::Ok, "{}", message(null()));
+        Sys(sys)
+    };
+
+    // C1: counts that cannot fit are a placement that cannot succeed, refused at once
+    // (30 L of 1 cm on a 20 cm line; 3000 L discs in a 40 cm box), not an invalid argument.
+    for (p, n) in [(&p1, 30), (&p2, 3000)] {
+        let mut sys = null_mut();
+        let s = unsafe { shaketray_new_random(p, n, 0, 1, &mut sys) };
+        assert_eq!(s, St::PlacementFailed, "{}", message(null()));
+        assert!(sys.is_null());
+        assert!(
+            message(null()).contains("cannot be placed"),
+            "{}",
+            message(null())
+        );
+        if p.dimension == 2 {
+            let small = Sys::area_fractions(p, 0.01, 0.01, 1);
+            let s = unsafe { shaketray_set_random(small.0, n, 0, 1) };
+            assert_eq!(s, St::PlacementFailed, "{}", message(small.0));
+        }
+    }
+
+    // C2: writing a snapshot of a system without a state leaves the buffer alone.
+    let mut sys = null_mut();
+    assert_eq!(unsafe { shaketray_new(&p2, 10, &mut sys) }, St::Ok);
+    let empty = Sys(sys);
+    let mut size = 0;
+    let s = unsafe { shaketray_snapshot_write(empty.0, null_mut(), 0, &mut size) };
+    assert_eq!(s, St::Ok);
+    let mut buf = vec![0xa5u8; size];
+    let s = unsafe { shaketray_snapshot_write(empty.0, buf.as_mut_ptr(), size, null_mut()) };
+    assert_eq!(s, St::NotReady);
+    assert!(buf.iter().all(|&b| b == 0xa5), "the buffer was written");
+
+    // C3 (1D and 2D): a stopped system answers NOT_READY to stepping, zero steps included.
+    for (p, x, v) in [
+        (&p1, &[0.0, 5.0][..], &[1e6, 0.0][..]),
+        (&p2, &[0.0, 0.0, 5.0, 5.0][..], &[1e6, 0.0, 0.0, 0.0][..]),
+    ] {
+        let sys = explicit(p, &[0, 0], x, v);
+        assert_eq!(unsafe { shaketray_step(sys.0, 1) }, St::SimulationFailed);
+        assert_eq!(unsafe { shaketray_step(sys.0, 0) }, St::NotReady);
+        assert_eq!(unsafe { shaketray_step(sys.0, 1) }, St::NotReady);
+    }
+
+    // C7: a refused snapshot leaves a stopped 1D system's meter as it was.
+    let mut window = defaults(1);
+    window.meter_start = 0.0;
+    let stopped = explicit(&window, &[0, 0], &[0.0, 5.0], &[1e6, 0.0]);
+    assert_eq!(
+        unsafe { shaketray_step(stopped.0, 1) },
+        St::SimulationFailed
+    );
+    let samples = |sys: &Sys| {
+        let mut n = 0;
+        assert_eq!(unsafe { shaketray_meter_samples(sys.0, &mut n) }, St::Ok);
+        n
+    };
+    let before = samples(&stopped);
+    assert!(before > 0);
+    assert_eq!(stopped.restore(b"SHAKETRY"), St::SnapshotTruncated);
+    assert_eq!(
+        samples(&stopped),
+        before,
+        "a refused snapshot reset the meter"
+    );
+
+    // C5: a snapshot of 400 particles piled on one point overflows the pair storage only
+    // once loaded: SIMULATION_FAILED, and the system is left empty (documented).
+    let n = 400;
+    let x: Vec<f64> = (0..n)
+        .flat_map(|i| [(i % 20) as f64 * 2.0, (i / 20) as f64 * 2.0])
+        .collect();
+    let lattice = explicit(&p2, &vec![0; n], &x, &vec![0.0; 2 * n]);
+    let mut snap = lattice.snapshot();
+    let coords = 168 + n;
+    let first: [u8; 8] = snap[coords..coords + 8].try_into().unwrap();
+    for k in 0..2 * n {
+        snap[coords + 8 * k..coords + 8 * k + 8].copy_from_slice(&first);
+    }
+    let end = snap.len() - 8;
+    let mut h = shaketray_kernel::hash::Fnv1a::new();
+    h.bytes(&snap[..end]);
+    snap[end..].copy_from_slice(&h.finish().to_le_bytes());
+    let target = Sys::area_fractions(&p2, 0.05, 0.05, 1);
+    assert_eq!(target.restore(&snap), St::SimulationFailed);
+    assert!(
+        message(target.0).contains("overflow"),
+        "{}",
+        message(target.0)
+    );
+    let mut ready = true;
+    assert_eq!(unsafe { shaketray_is_ready(target.0, &mut ready) }, St::Ok);
+    assert!(!ready && target.len() == 0);
+}
