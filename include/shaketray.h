@@ -256,7 +256,7 @@ typedef struct shaketray_params {
      */
     double meter_end;
     /**
-     * Neighbour-list skin, cm; 0 (the default) means a quarter of the larger diameter.
+     * Neighbour-list skin, cm; 0 (the default) means 0.35 of the larger diameter.
      * Changes speed only, never results.
      */
     double neighbour_skin;

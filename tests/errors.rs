@@ -68,6 +68,19 @@ fn unreachable_density_is_a_clear_error() {
         !sys.is_ready() && sys.is_empty(),
         "nothing overlapping is left behind"
     );
+    // More disc area than hexagonal packing covers is refused at once, without relaxing.
+    let crowd = Counts {
+        large: 40,
+        small: 200,
+    };
+    let err = sys
+        .init_random(&small, crowd, 1, &PlacementOptions::default())
+        .unwrap_err();
+    assert!(
+        matches!(err, Error::TooDense { filled, limit } if filled > limit),
+        "{err:?}"
+    );
+    assert!(!sys.is_ready() && sys.is_empty());
 }
 
 #[test]

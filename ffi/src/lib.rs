@@ -235,7 +235,7 @@ pub struct shaketray_params {
     pub meter_start: f64,
     /// End T of that window, s (default 200); 0 <= meter_start <= meter_end.
     pub meter_end: f64,
-    /// Neighbour-list skin, cm; 0 (the default) means a quarter of the larger diameter.
+    /// Neighbour-list skin, cm; 0 (the default) means 0.35 of the larger diameter.
     /// Changes speed only, never results.
     pub neighbour_skin: f64,
     /// Deepest pair overlap a step accepts, as a fraction of the pair's contact distance,
@@ -598,9 +598,9 @@ unsafe fn create<A>(
 fn set_random(e: &mut dyn Engine, counts: Counts, seed: u64, given: bool) -> Result<(), Failure> {
     match e.set_state(&Init::Random { counts, seed }) {
         // Counts that cannot fit (more disc area than the densest packing, more diameter
-        // than the line) are refused before any relaxation; the kernel words it as an area
-        // fraction, which these callers never gave: a placement that cannot succeed.
-        Err(Error::AreaFraction { value, .. }) if given => {
+        // than the line) are refused before any relaxation: a placement that cannot
+        // succeed, worded here with the counts these callers gave.
+        Err(Error::TooDense { filled: value, .. }) if given => {
             let space = if e.head().config.dimension == 1 {
                 "line"
             } else {

@@ -225,8 +225,8 @@ impl fmt::Display for Error {
             ),
             Error::TooDense { filled, limit } => write!(
                 f,
-                "the particles would cover {filled:.4} of the box, more than any placement \
-                 can reach ({limit:.4}); refused without trying"
+                "the particles would cover {filled:.4} of the box (or line), more than any \
+                 placement can reach ({limit:.4}); refused without trying"
             ),
             Error::PlacementFailed { max_overlap, tolerance, iterations } => write!(
                 f,

@@ -92,12 +92,10 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         // Refuse at once what no relaxation can reach: more disc area than the hexagonal
         // packing covers (2D), more total diameter than the line (1D).
         let filled = packing_fraction::<D>(params, counts);
-        if !(filled < if D == 1 { 1.0 } else { HEXAGONAL_PACKING }) {
+        let limit = if D == 1 { 1.0 } else { HEXAGONAL_PACKING };
+        if !(filled < limit) {
             self.len = 0;
-            return Err(Error::AreaFraction {
-                field: Field::AreaFractionSmall,
-                value: filled,
-            });
+            return Err(Error::TooDense { filled, limit });
         }
         let d_min = libm::fmin(params.species[0].diameter, params.species[1].diameter);
         let mut rng = SplitMix64::new(seed);
