@@ -1,6 +1,8 @@
 //! Cost of one step (criterion). `cargo bench --bench step`; the figure to read is the
-//! time per step divided by the particle count (printed as ns per particle-step by
-//! criterion's throughput line, "elements" = particles).
+//! time per step divided by the particle count (criterion's throughput line, "elements" =
+//! particle-steps). Each iteration is a call of `STEPS` steps, as a running program makes
+//! them: a call's first opening kick and last closing kick are passes of their own, which
+//! the steps in between share (so `step(1)` calls cost about a tenth more per step).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use shaketray_kernel::{Counts, Params, PlacementOptions, System};
@@ -9,6 +11,9 @@ type Paper2D = System<2, 8192, 8192, 49152>;
 /// Room for the size scan: W = 240 at (0.30, 0.25) is 95,328 particles.
 type Large2D = System<2, 131072, 131072, 786432>;
 type Line = System<1, 256, 256, 1536>;
+
+/// Steps per measured call.
+const STEPS: u64 = 10;
 
 fn boxed<T>() -> Box<T> {
     // SAFETY: an all-zero `System` is a valid empty system (documented on `System`).
@@ -41,10 +46,10 @@ fn step_2d(c: &mut Criterion) {
     let mut group = c.benchmark_group("step_2d");
     for (rl, rs) in [(0.30, 0.25), (0.30, 0.55), (0.05, 0.80)] {
         let mut sys = warmed(rl, rs);
-        group.throughput(Throughput::Elements(sys.len() as u64));
+        group.throughput(Throughput::Elements(STEPS * sys.len() as u64));
         group.bench_function(
             BenchmarkId::from_parameter(format!("{rl:.2}_{rs:.2}_n{}", sys.len())),
-            |b| b.iter(|| sys.step(1).unwrap()),
+            |b| b.iter(|| sys.step(STEPS).unwrap()),
         );
     }
     group.finish();
@@ -57,10 +62,10 @@ fn size_scan(c: &mut Criterion) {
     for w in [40.0, 80.0, 160.0, 240.0] {
         let mut sys = boxed::<Large2D>();
         warm_up(&mut sys, w, 0.30, 0.25);
-        group.throughput(Throughput::Elements(sys.len() as u64));
+        group.throughput(Throughput::Elements(STEPS * sys.len() as u64));
         group.bench_function(
             BenchmarkId::from_parameter(format!("w{w}_n{}", sys.len())),
-            |b| b.iter(|| sys.step(1).unwrap()),
+            |b| b.iter(|| sys.step(STEPS).unwrap()),
         );
     }
     group.finish();
@@ -78,8 +83,8 @@ fn step_1d(c: &mut Criterion) {
     .unwrap();
     line.step(2_000).unwrap();
     let mut group = c.benchmark_group("step_1d");
-    group.throughput(Throughput::Elements(line.len() as u64));
-    group.bench_function("8_16", |b| b.iter(|| line.step(1).unwrap()));
+    group.throughput(Throughput::Elements(STEPS * line.len() as u64));
+    group.bench_function("8_16", |b| b.iter(|| line.step(STEPS).unwrap()));
     group.finish();
 }
 
