@@ -325,6 +325,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// Build the neighbour list and the carried force F(r_n, v_n, t_n); become ready.
     pub(crate) fn start(&mut self) -> Result<(), Error> {
         self.rebuild()?;
+        self.force[..self.len].fill([0.0; D]);
         match self.compute_forces() {
             Ok(()) => {
                 self.add_friction();
@@ -426,7 +427,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
 
     /// If `CLOSE`, the tray friction of the step just computed (added to its contact forces,
     /// see [`compute_forces`](Self::compute_forces)) and its closing half kick
-    /// v += (dt/2) F/m; then the opening half kick and the drift of the next step. Returns the per-axis range of the
+    /// v += (dt/2) F/m; then the opening half kick and the drift of the next step, leaving
+    /// the force array cleared for the next evaluation. Returns the per-axis range of the
     /// particles' fixed-point displacements since the neighbour list was built, and a bound
     /// (cm) on how much any pair distance changed in this drift.
     ///
@@ -457,8 +459,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 let mut fa = force[i][a];
                 if CLOSE {
                     fa -= mu[s] * (va - tray[a]);
-                    force[i][a] = fa;
                 }
+                // Used up: the next force evaluation accumulates into a cleared array.
+                force[i][a] = 0.0;
                 let kick = h * fa;
                 if CLOSE {
                     va += kick;
@@ -568,14 +571,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
     }
 
-    /// The contact forces of Eq. 2 at the current coordinates and velocities. The tray
-    /// friction, which Eq. 2 adds after all contacts, is added by the pass that follows
+    /// The contact forces of Eq. 2 at the current coordinates and velocities, accumulated
+    /// into the force array, which the pass before (`kick_drift`, or `start`) cleared. The
+    /// tray friction, which Eq. 2 adds after all contacts, is added by the pass that follows
     /// (`kick_drift`, `close_kick` or `add_friction`), which reads the same velocities.
     fn compute_forces(&mut self) -> Result<(), Error> {
         if !(self.nbr.near_slack > 0.0) {
             self.filter_near();
         }
-        let n = self.len;
         let p = &self.params;
         let stiffness = p.stiffness;
         let unit = self.torus.unit;
@@ -586,7 +589,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let laws_flat = [ll, ls, sl, ss];
         let near = self.nbr.near_from..self.nbr.near_to;
         let (owners, partners) = (&self.nbr.owners[near.clone()], &self.nbr.partners[near]);
-        force[..n].fill([0.0; D]);
         let mut contacts = 0u64;
         let mut deepest = 0.0f64;
         // The listed pairs in order (rows ascending, partners ascending), in chunks: first
