@@ -15,61 +15,16 @@ pub use crate::meter::AgglutinationMeter;
 /// Uses sum_k sum_i s_i s_{i+k} = (sum_i s_i)^2 (k over all M lags, k = 0 included):
 /// Phi = sum_j (sum_i s_ij)^2 / (M^2 sum_i s_ij^2) - sum_i (sum_j s_ij)^2 / (M^2 sum_j s_ij^2).
 /// A row or column whose sum of squares is zero contributes 0.
+///
+/// # Panics
+/// If `sigma` holds fewer than M^2 cells.
 pub fn order_parameter_of_field(sigma: &[f64], m: usize) -> f64 {
-    order_parameter_with(m, |c| sigma[c])
-}
-
-/// Eq. 7 for a field given cell by cell (`sigma(i + M j)`): the correlation along x
-/// within each row j, minus the correlation along y within each column i.
-fn order_parameter_with(m: usize, sigma: impl Fn(usize) -> f64) -> f64 {
-    let m2 = (m * m) as f64;
-    // Row j starts at cell M j and steps by 1; column i starts at cell i and steps by M.
-    let along_x = bands(m, m2, &sigma, m, 1);
-    let along_y = bands(m, m2, &sigma, 1, m);
-    along_x - along_y
-}
-
-/// Sum over the M bands b = 0..M (band b: the cells b * spacing + k * stride, k = 0..M) of
-/// (sum_k s)^2 / (M^2 sum_k s^2), an empty band counting 0. Four bands are accumulated side
-/// by side (independent sums, so the adds overlap); each band's own sums run in k order
-/// and the band terms are added in b order, as a plain double loop would.
-#[inline(always)]
-fn bands(m: usize, m2: f64, sigma: &impl Fn(usize) -> f64, spacing: usize, stride: usize) -> f64 {
-    const LANES: usize = 4;
-    let term = |sum: f64, sum_sq: f64| {
-        if sum_sq > 0.0 {
-            sum * sum / (m2 * sum_sq)
-        } else {
-            0.0
-        }
-    };
-    let mut total = 0.0;
-    let mut b = 0;
-    while b + LANES <= m {
-        let (mut sum, mut sum_sq) = ([0.0; LANES], [0.0; LANES]);
-        for k in 0..m {
-            for l in 0..LANES {
-                let s = sigma((b + l) * spacing + k * stride);
-                sum[l] += s;
-                sum_sq[l] += s * s;
-            }
-        }
-        for l in 0..LANES {
-            total += term(sum[l], sum_sq[l]);
-        }
-        b += LANES;
-    }
-    while b < m {
-        let (mut sum, mut sum_sq) = (0.0, 0.0);
-        for k in 0..m {
-            let s = sigma(b * spacing + k * stride);
-            sum += s;
-            sum_sq += s * s;
-        }
-        total += term(sum, sum_sq);
-        b += 1;
-    }
-    total
+    assert!(
+        sigma.len() >= m * m,
+        "the field needs M^2 = {} cells",
+        m * m
+    );
+    eq7(&sigma[..m * m], m, 1, |w| w[0])
 }
 
 /// sigma of one cell stored as two u32 words (low, high) of its f64 bits.
@@ -78,10 +33,14 @@ fn sigma_of(w: &[u32]) -> f64 {
     f64::from_bits(w[0] as u64 | (w[1] as u64) << 32)
 }
 
-/// Eq. 7 for a field stored as f64 bits in u32 word pairs, cell c at words 2c, 2c + 1: the
-/// same sums in the same order as [`order_parameter_of_field`] (so the same bits), walked
+/// Eq. 7 for a field of M x M cells of `per` items each (cell i + M j at items
+/// `per (i + M j)..`), read by `sigma`: the correlation along x within each row j, minus
+/// the correlation along y within each column i. Four bands are summed side by side
+/// (independent sums, so the adds overlap); each band's own sums run in cell order and the
+/// band terms are added in band order, as a plain double loop would. The field is walked
 /// with slices of known length rather than indexed.
-fn order_parameter_of_words(words: &[u32], m: usize) -> f64 {
+#[inline(always)]
+fn eq7<T>(field: &[T], m: usize, per: usize, sigma: impl Fn(&[T]) -> f64) -> f64 {
     const LANES: usize = 4;
     let m2 = (m * m) as f64;
     let term = |sum: f64, sum_sq: f64| {
@@ -91,23 +50,23 @@ fn order_parameter_of_words(words: &[u32], m: usize) -> f64 {
             0.0
         }
     };
-    let row_len = 2 * m;
+    let row_len = per * m;
     // Along x: band j is row j. Four rows side by side.
     let mut along_x = 0.0;
-    let mut rows = words.chunks_exact(LANES * row_len);
+    let mut rows = field.chunks_exact(LANES * row_len);
     for group in &mut rows {
         let (r0, rest) = group.split_at(row_len);
         let (r1, rest) = rest.split_at(row_len);
         let (r2, r3) = rest.split_at(row_len);
         let (mut sum, mut sum_sq) = ([0.0; LANES], [0.0; LANES]);
         let cells = r0
-            .chunks_exact(2)
-            .zip(r1.chunks_exact(2))
-            .zip(r2.chunks_exact(2))
-            .zip(r3.chunks_exact(2));
+            .chunks_exact(per)
+            .zip(r1.chunks_exact(per))
+            .zip(r2.chunks_exact(per))
+            .zip(r3.chunks_exact(per));
         for (((a, b), c), d) in cells {
             for (l, w) in [a, b, c, d].into_iter().enumerate() {
-                let s = sigma_of(w);
+                let s = sigma(w);
                 sum[l] += s;
                 sum_sq[l] += s * s;
             }
@@ -118,8 +77,8 @@ fn order_parameter_of_words(words: &[u32], m: usize) -> f64 {
     }
     for row in rows.remainder().chunks_exact(row_len) {
         let (mut sum, mut sum_sq) = (0.0, 0.0);
-        for w in row.chunks_exact(2) {
-            let s = sigma_of(w);
+        for w in row.chunks_exact(per) {
+            let s = sigma(w);
             sum += s;
             sum_sq += s * s;
         }
@@ -130,10 +89,10 @@ fn order_parameter_of_words(words: &[u32], m: usize) -> f64 {
     let mut b = 0;
     while b + LANES <= m {
         let (mut sum, mut sum_sq) = ([0.0; LANES], [0.0; LANES]);
-        for row in words.chunks_exact(row_len) {
-            let four = &row[2 * b..2 * b + 2 * LANES];
-            for (l, w) in four.chunks_exact(2).enumerate() {
-                let s = sigma_of(w);
+        for row in field.chunks_exact(row_len) {
+            let four = &row[per * b..per * (b + LANES)];
+            for (l, w) in four.chunks_exact(per).enumerate() {
+                let s = sigma(w);
                 sum[l] += s;
                 sum_sq[l] += s * s;
             }
@@ -145,8 +104,8 @@ fn order_parameter_of_words(words: &[u32], m: usize) -> f64 {
     }
     while b < m {
         let (mut sum, mut sum_sq) = (0.0, 0.0);
-        for row in words.chunks_exact(row_len) {
-            let s = sigma_of(&row[2 * b..2 * b + 2]);
+        for row in field.chunks_exact(row_len) {
+            let s = sigma(&row[per * b..per * (b + 1)]);
             sum += s;
             sum_sq += s * s;
         }
@@ -235,7 +194,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 pair[1] = (bits >> 32) as u32;
             }
         }
-        Ok(order_parameter_of_words(&words[..2 * cells], m))
+        Ok(eq7(&words[..2 * cells], m, 2, sigma_of))
     }
 
     /// Span of the L particles along the 1D line divided by N_L - 1:
