@@ -329,6 +329,10 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             };
             (from, heads[last] as usize)
         };
+        // Candidates of one particle gathered from its stencil rows (see below).
+        const GATHER: usize = 16;
+        const ROWS: usize = 5;
+        let mut gathered = [0u32; ROWS * GATHER];
         let mut end = 0usize;
         for i in 0..n {
             let qi = pos[i];
@@ -340,20 +344,49 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             let rows = if D == 1 { 1 } else { offsets.len() };
             let whole_row = offsets.len() == 2 * reach + 1 && hx >= reach && hx + reach < side;
             let cut = &cutoff_sq[si];
-            for r in 0..rows {
-                let row = if D == 1 {
-                    0
-                } else {
-                    side * wrap(Torus::bin(qi[D - 1], side) + offsets[r])
-                };
-                if whole_row {
-                    let (from, to) = run_of(row + hx - reach, row + hx + reach);
-                    end = scan_run(&order[from..to], i, qi, cut, pos, &mut self.partners, end);
-                } else {
-                    for &o in offsets {
-                        let c = row + wrap(hx + o);
-                        let (from, to) = run_of(c, c);
+            // The common case, five whole rows of at most GATHER candidates each: the rows are
+            // copied in fixed-size pieces into one list and scanned in one loop, so that the
+            // loop's end is mispredicted once per particle rather than once per row.
+            let mut runs = [(0usize, 0usize); ROWS];
+            let mut fits = D == 2 && whole_row && rows == ROWS;
+            if fits {
+                for (r, run) in runs.iter_mut().enumerate() {
+                    let row = side * wrap(Torus::bin(qi[D - 1], side) + offsets[r]);
+                    *run = run_of(row + hx - reach, row + hx + reach);
+                    fits &= run.1 - run.0 <= GATHER && run.0 + GATHER <= order.len();
+                }
+            }
+            if fits {
+                let mut len = 0;
+                for &(from, to) in &runs {
+                    gathered[len..len + GATHER].copy_from_slice(&order[from..from + GATHER]);
+                    len += to - from;
+                }
+                end = scan_run(&gathered[..len], i, qi, cut, pos, &mut self.partners, end);
+            } else {
+                for r in 0..rows {
+                    let row = if D == 1 {
+                        0
+                    } else {
+                        side * wrap(Torus::bin(qi[D - 1], side) + offsets[r])
+                    };
+                    if whole_row {
+                        let (from, to) = run_of(row + hx - reach, row + hx + reach);
                         end = scan_run(&order[from..to], i, qi, cut, pos, &mut self.partners, end);
+                    } else {
+                        for &o in offsets {
+                            let c = row + wrap(hx + o);
+                            let (from, to) = run_of(c, c);
+                            end = scan_run(
+                                &order[from..to],
+                                i,
+                                qi,
+                                cut,
+                                pos,
+                                &mut self.partners,
+                                end,
+                            );
+                        }
                     }
                 }
             }
