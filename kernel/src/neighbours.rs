@@ -78,6 +78,29 @@ impl<const D: usize> Spread<D> {
         (offset >> 32) as i32 as f64
     }
 
+    /// The squared length, in blocks, of a fixed-point displacement (each axis by its
+    /// block; exact in f64 up to the sum's rounding).
+    #[inline(always)]
+    pub fn block_length_sq(offset: &[i64; D]) -> f64 {
+        let mut d_sq = 0.0;
+        for &o in offset {
+            let d = Self::block(o);
+            d_sq += d * d;
+        }
+        d_sq
+    }
+
+    /// The bound for [`block_length_sq`](Self::block_length_sq) that keeps every pair
+    /// closer than `distance` cm on a torus of `per_cm` units per cm: the distance in
+    /// blocks widened by two (each axis's block is off by less than one), squared. It
+    /// keeps, now and then, a pair a few 1e-8 cm further (at W = 40), which the exact
+    /// tests that follow it sort out.
+    #[inline(always)]
+    pub fn within_sq(distance: f64, per_cm: f64) -> f64 {
+        let r = distance * (per_cm * (1.0 / 4_294_967_296.0)) + 2.0;
+        r * r
+    }
+
     /// Widen the range along axis `a` to hold `offset`.
     #[inline(always)]
     pub fn include(&mut self, a: usize, offset: i64) {
@@ -142,12 +165,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         for k in 0..pairs {
             let (owner, j) = (self.owners[k], self.partners[k]);
             let i = (owner & OWNER_MASK) as usize;
-            let mut d_sq = 0.0;
-            for a in 0..D {
-                let d =
-                    Spread::<D>::block(Torus::offset(slot(pos, i)[a], slot(pos, j as usize)[a]));
-                d_sq += d * d;
-            }
+            let d_sq =
+                Spread::block_length_sq(&Torus::offsets(slot(pos, i), slot(pos, j as usize)));
             let slot = end.min(P - 1);
             self.owners[slot] = owner;
             self.partners[slot] = j;
@@ -235,11 +254,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
     /// Offsets of coordinate `q` from its reference along each axis (fixed point).
     #[inline(always)]
     pub fn moved(&self, i: usize, q: &[u64; D]) -> [i64; D] {
-        let mut off = [0; D];
-        for a in 0..D {
-            off[a] = Torus::offset(q[a], self.reference[i][a]);
-        }
-        off
+        Torus::offsets(q, &self.reference[i])
     }
 
     /// Rebuild the list for the first `species.len()` particles of `pos` with the given
@@ -298,15 +313,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             // row_end: scratch until rebuilt. The entry carries the species in its top bit.
             self.cell_next[self.row_end[i] as usize] = i as u32 | ((species[i] as u32 & 1) << 31);
         }
-        // Squared cutoffs in blocks of 2^32 units (see `Spread`), widened by two blocks:
-        // the test on the offsets' high halves then keeps every pair within reach + skin
-        // (and now and then one a few 1e-8 cm further, which is harmless).
-        let blocks_per_cm = torus.per_cm * (1.0 / 4_294_967_296.0);
+        // Squared cutoffs in blocks of 2^32 units (see `Spread`): every pair within reach
+        // + skin is kept.
         let mut cutoff_sq = [[0.0; 2]; 2];
         for a in 0..2 {
             for b in 0..2 {
-                let r = (laws[a][b].reach + skin) * blocks_per_cm + 2.0;
-                cutoff_sq[a][b] = r * r;
+                cutoff_sq[a][b] = Spread::<D>::within_sq(laws[a][b].reach + skin, torus.per_cm);
             }
         }
         // Distinct neighbouring-cell offsets along one axis, -reach..=reach (a small grid
@@ -341,7 +353,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             // The stencil's cells, row by row; along x the cells of a stencil row are one
             // run of the sorted order unless the row wraps.
             let hx = Torus::bin(qi[0], side);
+            let hy = Torus::bin(qi[D - 1], side);
             let rows = if D == 1 { 1 } else { offsets.len() };
+            // First cell of stencil row r (the line itself in 1D).
+            let row_start = |r: usize| {
+                if D == 1 {
+                    0
+                } else {
+                    side * wrap(hy + offsets[r])
+                }
+            };
             let whole_row = offsets.len() == 2 * reach + 1 && hx >= reach && hx + reach < side;
             let cut = &cutoff_sq[si];
             // The common case, five whole rows of at most GATHER candidates each: the rows are
@@ -351,7 +372,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
             let mut fits = D == 2 && whole_row && rows == ROWS;
             if fits {
                 for (r, run) in runs.iter_mut().enumerate() {
-                    let row = side * wrap(Torus::bin(qi[D - 1], side) + offsets[r]);
+                    let row = row_start(r);
                     *run = run_of(row + hx - reach, row + hx + reach);
                     fits &= run.1 - run.0 <= GATHER && run.0 + GATHER <= order.len();
                 }
@@ -365,11 +386,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
                 end = scan_run(&gathered[..len], i, qi, cut, pos, &mut self.partners, end);
             } else {
                 for r in 0..rows {
-                    let row = if D == 1 {
-                        0
-                    } else {
-                        side * wrap(Torus::bin(qi[D - 1], side) + offsets[r])
-                    };
+                    let row = row_start(r);
                     if whole_row {
                         let (from, to) = run_of(row + hx - reach, row + hx + reach);
                         end = scan_run(&order[from..to], i, qi, cut, pos, &mut self.partners, end);
@@ -531,11 +548,7 @@ fn scan_run<const D: usize, const N: usize, const P: usize>(
     for &entry in run {
         let j = entry & !(1 << 31);
         let ju = j as usize;
-        let mut d_sq = 0.0;
-        for a in 0..D {
-            let d = Spread::<D>::block(Torus::offset(qi[a], slot(pos, ju)[a]));
-            d_sq += d * d;
-        }
+        let d_sq = Spread::block_length_sq(&Torus::offsets(&qi, slot(pos, ju)));
         let keep = (ju > i) & (d_sq <= cutoff_sq[(entry >> 31) as usize]);
         partners[end.min(P - 1)] = j;
         end += keep as usize;

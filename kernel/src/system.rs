@@ -376,11 +376,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// diameter, at most half the skin) from the neighbour list.
     fn filter_near(&mut self) {
         let margin = libm::fmin(NEAR_FRACTION * self.max_reach, 0.5 * self.nbr.held_skin());
-        let blocks_per_cm = self.torus.per_cm * (1.0 / 4_294_967_296.0);
         let mut near_sq = [0.0; 4];
         for (t, law) in self.laws.iter().flatten().enumerate() {
-            let near = (law.reach + margin) * blocks_per_cm + 2.0;
-            near_sq[t] = near * near;
+            near_sq[t] = Spread::<D>::within_sq(law.reach + margin, self.torus.per_cm);
         }
         self.nbr.filter_near(&self.pos, self.len, &near_sq, margin);
     }
@@ -600,11 +598,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         // blocks, which keeps every touching pair and now and then one a few 1e-8 cm apart;
         // the exact test in cm follows in `contact_force_at`, so the result bits are those
         // of testing in cm alone.
-        let blocks_per_cm = self.torus.per_cm * (1.0 / 4_294_967_296.0);
         let mut near_sq = [0.0; 4];
         for (t, law) in laws_flat.iter().enumerate() {
-            let near = law.reach * blocks_per_cm + 2.0;
-            near_sq[t] = near * near;
+            near_sq[t] = Spread::<D>::within_sq(law.reach, self.torus.per_cm);
         }
         // Per picked pair of a chunk: its place in the chunk and its fixed-point offset.
         let mut touching = [0u8; CHUNK];
@@ -614,13 +610,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             let near = |k: usize| {
                 let owner = owner_chunk[k];
                 let (i, j) = ((owner & OWNER_MASK) as usize, partner_chunk[k] as usize);
-                let mut off = [0i64; D];
-                let mut d_sq = 0.0;
-                for a in 0..D {
-                    off[a] = Torus::offset(slot(pos, i)[a], slot(pos, j)[a]);
-                    let d = Spread::<D>::block(off[a]);
-                    d_sq += d * d;
-                }
+                let off = Torus::offsets(slot(pos, i), slot(pos, j));
+                let d_sq = Spread::block_length_sq(&off);
                 (d_sq <= near_sq[(owner >> OWNER_BITS) as usize], off)
             };
             let len = owner_chunk.len();

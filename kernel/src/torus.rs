@@ -64,6 +64,16 @@ impl Torus {
         a.wrapping_sub(b) as i64
     }
 
+    /// [`offset`](Self::offset) along each axis: the minimum-image displacement a - b.
+    #[inline(always)]
+    pub fn offsets<const D: usize>(a: &[u64; D], b: &[u64; D]) -> [i64; D] {
+        let mut off = [0; D];
+        for k in 0..D {
+            off[k] = Self::offset(a[k], b[k]);
+        }
+        off
+    }
+
     /// Minimum-image displacement a - b, cm (one rounding).
     #[inline(always)]
     pub fn displacement(&self, a: u64, b: u64) -> f64 {
