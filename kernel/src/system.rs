@@ -456,7 +456,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 let mut va = vel[i][a];
                 let mut fa = force[i][a];
                 if CLOSE {
-                    fa -= mu[s] * (va - tray[a]);
+                    fa = with_friction(fa, mu[s], va, tray[a]);
                 }
                 // Used up: the next force evaluation accumulates into a cleared array.
                 force[i][a] = 0.0;
@@ -518,7 +518,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         for i in 0..n {
             let s = (species[i] & 1) as usize;
             for a in 0..D {
-                let fa = force[i][a] - mu[s] * (vel[i][a] - tray[a]);
+                let fa = with_friction(force[i][a], mu[s], vel[i][a], tray[a]);
                 force[i][a] = fa;
                 let va = vel[i][a] + h[s] * fa;
                 vel[i][a] = va;
@@ -540,7 +540,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         for i in 0..n {
             let s = (species[i] & 1) as usize;
             for a in 0..D {
-                force[i][a] -= mu[s] * (vel[i][a] - tray[a]);
+                force[i][a] = with_friction(force[i][a], mu[s], vel[i][a], tray[a]);
             }
         }
     }
@@ -913,6 +913,13 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::
             .field("counters", &self.counters)
             .finish_non_exhaustive()
     }
+}
+
+/// Eq. 2's tray friction added to the contact force `f` along one axis:
+/// f - mu (v - v_tray). The one definition the three passes that add it share.
+#[inline(always)]
+fn with_friction(f: f64, mu: f64, v: f64, tray: f64) -> f64 {
+    f - mu * (v - tray)
 }
 
 /// Entry `i` of a full-capacity array, for an `i` the caller knows to be below `N`. When
