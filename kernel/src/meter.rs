@@ -35,6 +35,7 @@
 use crate::error::{Error, Field, SnapshotError};
 use crate::hash::Fnv1a;
 use crate::params::Species;
+use crate::snapshot::{Reader, Writer};
 use crate::system::System;
 
 /// Magic of a saved meter state.
@@ -187,9 +188,12 @@ impl<const L: usize> AgglutinationMeter<L> {
                 have: buf.len(),
             });
         }
-        let buf = &mut buf[..size];
-        buf[..8].copy_from_slice(METER_MAGIC);
-        buf[8..12].copy_from_slice(&METER_FORMAT_VERSION.to_le_bytes());
+        let mut w = Writer {
+            buf: &mut buf[..size],
+            at: 0,
+        };
+        w.put(METER_MAGIC);
+        w.put(&METER_FORMAT_VERSION.to_le_bytes());
         let words = [
             self.start_step,
             self.end_step,
@@ -200,12 +204,12 @@ impl<const L: usize> AgglutinationMeter<L> {
         ]
         .into_iter()
         .chain(self.reference.iter().map(|p| p.to_bits()));
-        for (slot, w) in buf[12..size - 8].chunks_exact_mut(8).zip(words) {
-            slot.copy_from_slice(&w.to_le_bytes());
+        for word in words {
+            w.put(&word.to_le_bytes());
         }
         let mut h = Fnv1a::new();
-        h.bytes(&buf[..size - 8]);
-        buf[size - 8..].copy_from_slice(&h.finish().to_le_bytes());
+        h.bytes(&w.buf[..size - 8]);
+        w.put(&h.finish().to_le_bytes());
         Ok(size)
     }
 
@@ -213,12 +217,6 @@ impl<const L: usize> AgglutinationMeter<L> {
     /// where the saved one stopped. Refuses, with a [`SnapshotError`], anything but a whole,
     /// intact state of this format version that fits L (see the module docs).
     pub fn decode(buf: &[u8]) -> Result<Self, Error> {
-        let word = |i: usize| {
-            let at = 12 + 8 * i;
-            let mut w = [0; 8];
-            w.copy_from_slice(&buf[at..at + 8]);
-            u64::from_le_bytes(w)
-        };
         if buf.len() < 8 {
             return Err(SnapshotError::Truncated.into());
         }
@@ -228,9 +226,8 @@ impl<const L: usize> AgglutinationMeter<L> {
         if buf.len() < HEADER + 8 {
             return Err(SnapshotError::Truncated.into());
         }
-        let mut version = [0; 4];
-        version.copy_from_slice(&buf[8..12]);
-        let version = u32::from_le_bytes(version);
+        let mut r = Reader { buf, at: 8 };
+        let version = r.u32();
         if version != METER_FORMAT_VERSION {
             return Err(SnapshotError::Version {
                 found: version,
@@ -238,16 +235,16 @@ impl<const L: usize> AgglutinationMeter<L> {
             }
             .into());
         }
-        let r = word(5);
-        if r > L as u64 {
+        let [start_step, end_step, samples, spacing_sum, msd_sum, len] = [(); 6].map(|_| r.u64());
+        if len > L as u64 {
             return Err(SnapshotError::Capacity {
-                found: r,
+                found: len,
                 capacity: L as u64,
             }
             .into());
         }
-        let r = r as usize;
-        let size = Self::encoded_size_for(r);
+        let len = len as usize;
+        let size = Self::encoded_size_for(len);
         if buf.len() < size {
             return Err(SnapshotError::Truncated.into());
         }
@@ -256,22 +253,20 @@ impl<const L: usize> AgglutinationMeter<L> {
         }
         let mut h = Fnv1a::new();
         h.bytes(&buf[..size - 8]);
-        let mut stored = [0; 8];
-        stored.copy_from_slice(&buf[size - 8..]);
-        if h.finish() != u64::from_le_bytes(stored) {
+        if h.finish() != (Reader { buf, at: size - 8 }).u64() {
             return Err(SnapshotError::Checksum.into());
         }
         let mut reference = heapless::Vec::new();
-        for i in 0..r {
-            // Cannot fail: r <= L was checked.
-            let _ = reference.push(f64::from_bits(word(6 + i)));
+        for _ in 0..len {
+            // Cannot fail: len <= L was checked.
+            let _ = reference.push(r.f64());
         }
         let meter = AgglutinationMeter {
-            start_step: word(0),
-            end_step: word(1),
-            samples: word(2),
-            spacing_sum: f64::from_bits(word(3)),
-            msd_sum: f64::from_bits(word(4)),
+            start_step,
+            end_step,
+            samples,
+            spacing_sum: f64::from_bits(spacing_sum),
+            msd_sum: f64::from_bits(msd_sum),
             reference,
         };
         let window = meter.end_step.checked_sub(meter.start_step);

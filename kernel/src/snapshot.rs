@@ -39,37 +39,39 @@ pub const fn snapshot_size(d: usize, n: usize) -> usize {
     HEADER + n * (1 + 24 * d) + 8
 }
 
-struct Writer<'a> {
-    buf: &'a mut [u8],
-    at: usize,
+/// Writes little-endian fields one after another (also used for the 1D meter's state).
+pub(crate) struct Writer<'a> {
+    pub(crate) buf: &'a mut [u8],
+    pub(crate) at: usize,
 }
 
 impl Writer<'_> {
-    fn put(&mut self, bytes: &[u8]) {
+    pub(crate) fn put(&mut self, bytes: &[u8]) {
         self.buf[self.at..self.at + bytes.len()].copy_from_slice(bytes);
         self.at += bytes.len();
     }
 }
 
-struct Reader<'a> {
-    buf: &'a [u8],
-    at: usize,
+/// Reads little-endian fields one after another (also used for the 1D meter's state).
+pub(crate) struct Reader<'a> {
+    pub(crate) buf: &'a [u8],
+    pub(crate) at: usize,
 }
 
 impl Reader<'_> {
-    fn take<const K: usize>(&mut self) -> [u8; K] {
+    pub(crate) fn take<const K: usize>(&mut self) -> [u8; K] {
         let mut out = [0; K];
         out.copy_from_slice(&self.buf[self.at..self.at + K]);
         self.at += K;
         out
     }
-    fn u32(&mut self) -> u32 {
+    pub(crate) fn u32(&mut self) -> u32 {
         u32::from_le_bytes(self.take())
     }
-    fn u64(&mut self) -> u64 {
+    pub(crate) fn u64(&mut self) -> u64 {
         u64::from_le_bytes(self.take())
     }
-    fn f64(&mut self) -> f64 {
+    pub(crate) fn f64(&mut self) -> f64 {
         f64::from_bits(self.u64())
     }
 }
