@@ -1345,14 +1345,7 @@ pub unsafe extern "C" fn shaketray_copy_positions(
     len: usize,
     needed: *mut usize,
 ) -> shaketray_status {
-    run_on(sys, |e| {
-        let n = e.len() * e.head().config.dimension as usize;
-        put_opt(needed, "needed", n)?;
-        if let Some(buf) = out_buffer(buf, len, n, "buf")? {
-            e.write_positions(buf);
-        }
-        Ok(())
-    })
+    copy_per_axis(sys, buf, len, needed, |e, out| e.write_positions(out))
 }
 
 /// Copy the velocities, in cm/s, particle-major, into `buf` (as
@@ -1367,11 +1360,24 @@ pub unsafe extern "C" fn shaketray_copy_velocities(
     len: usize,
     needed: *mut usize,
 ) -> shaketray_status {
+    copy_per_axis(sys, buf, len, needed, |e, out| e.write_velocities(out))
+}
+
+/// What `shaketray_copy_positions` and `shaketray_copy_velocities` share: one double per
+/// particle and axis, checked against `len`, written by `write` into a buffer that holds
+/// them all.
+unsafe fn copy_per_axis(
+    sys: *mut shaketray_system,
+    buf: *mut f64,
+    len: usize,
+    needed: *mut usize,
+    write: impl FnOnce(&dyn Engine, *mut f64),
+) -> shaketray_status {
     run_on(sys, |e| {
         let n = e.len() * e.head().config.dimension as usize;
         put_opt(needed, "needed", n)?;
         if let Some(buf) = out_buffer(buf, len, n, "buf")? {
-            e.write_velocities(buf);
+            write(e, buf);
         }
         Ok(())
     })
