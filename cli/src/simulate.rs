@@ -358,6 +358,139 @@ fn particles_of<const D: usize, const N: usize, const G: usize, const P: usize>(
         .collect()
 }
 
+/// What a run observes at its event steps, and how it steps between them: Phi in 2D, the
+/// L spacing and the agglutination meter in 1D.
+trait Observation<const D: usize> {
+    /// The samples of step `n` (the snapshots are taken by [`drive`]).
+    fn observe<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        sys: &mut System<D, N, G, P>,
+        lp: &mut RunLoop,
+        observer: &mut dyn Observer,
+        n: u64,
+    ) -> Result<(), Failure>;
+    /// State of its own for a checkpoint.
+    fn saved_state(&self) -> Result<Vec<u8>, Failure>;
+    /// The step to run to from `n`.
+    fn next(&self, lp: &RunLoop, n: u64) -> u64 {
+        lp.next_event(n)
+    }
+}
+
+/// The 2D observation: Phi on an M x M grid at each sample step.
+struct Phi {
+    m: usize,
+}
+
+impl Observation<2> for Phi {
+    fn observe<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        sys: &mut System<2, N, G, P>,
+        lp: &mut RunLoop,
+        observer: &mut dyn Observer,
+        n: u64,
+    ) -> Result<(), Failure> {
+        if lp.is_sample(n) {
+            let phi = sys.order_parameter(self.m).map_err(Failure::Kernel)?;
+            lp.add_phi(n, phi);
+            observer.sample(&Sample::Phi {
+                step: n,
+                t: sys.time(),
+                phi,
+            })?;
+        }
+        Ok(())
+    }
+
+    fn saved_state(&self) -> Result<Vec<u8>, Failure> {
+        Ok(Vec::new())
+    }
+}
+
+/// The 1D observation: the meter at every step of its window, the L spacing at each sample
+/// step (both only with two or more L particles).
+struct Line<const L: usize> {
+    meter: AgglutinationMeter<L>,
+    window_start: u64,
+    large: usize,
+}
+
+impl<const L: usize> Observation<1> for Line<L> {
+    fn observe<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        sys: &mut System<1, N, G, P>,
+        lp: &mut RunLoop,
+        observer: &mut dyn Observer,
+        n: u64,
+    ) -> Result<(), Failure> {
+        if self.large < 2 {
+            return Ok(());
+        }
+        self.meter.sample(&*sys).map_err(Failure::Kernel)?;
+        if lp.is_sample(n) {
+            let spacing = sys.large_spacing().map_err(Failure::Kernel)?;
+            observer.sample(&Sample::Line {
+                step: n,
+                t: sys.time(),
+                span: spacing * (self.large - 1) as f64,
+                spacing,
+                x_ave: self.meter.mean_spacing(),
+            })?;
+        }
+        Ok(())
+    }
+
+    fn saved_state(&self) -> Result<Vec<u8>, Failure> {
+        let mut state = vec![0; self.meter.encoded_size()];
+        self.meter.encode(&mut state).map_err(Failure::Kernel)?;
+        Ok(state)
+    }
+
+    fn next(&self, lp: &RunLoop, n: u64) -> u64 {
+        // Inside the window the meter needs every step.
+        if n + 1 >= self.window_start {
+            n + 1
+        } else {
+            lp.next_event(n).min(self.window_start)
+        }
+    }
+}
+
+/// The run loop both dimensions share: the observations and snapshots of each event step,
+/// progress, checkpoints when due, and the steps in between. Returns the final step.
+fn drive<const D: usize, const N: usize, const G: usize, const P: usize>(
+    sys: &mut System<D, N, G, P>,
+    lp: &mut RunLoop,
+    run: &Run<'_>,
+    observer: &mut dyn Observer,
+    report: Option<PlacementReport>,
+    start: Instant,
+    what: &mut impl Observation<D>,
+) -> Result<u64, Failure> {
+    let mut n = sys.step_count();
+    // A continued run has made the observations of its first step already.
+    let mut observe = run.from.is_none();
+    loop {
+        if observe {
+            what.observe(sys, lp, observer, n)?;
+            if lp.take_snapshot(n) {
+                observer.snapshot(sys.time(), &particles_of(&*sys))?;
+            }
+        }
+        observe = true;
+        observer.progress(n, lp.end);
+        if n >= lp.end {
+            return Ok(n);
+        }
+        if observer.checkpoint_due(n) {
+            observer.checkpoint(&save(&*sys, what.saved_state()?, lp, run, report, start)?)?;
+        }
+        let next = what.next(lp, n);
+        sys.step(next - n).map_err(Failure::Kernel)?;
+        n = next;
+    }
+}
+
 fn run_2d<const N: usize, const G: usize, const P: usize>(
     run: Run<'_>,
     observer: &mut dyn Observer,
@@ -386,37 +519,15 @@ fn run_2d<const N: usize, const G: usize, const P: usize>(
         }
     };
     observer.start(run.from)?;
-    let m = setup.cells;
-    let mut n = sys.step_count();
-    // A continued run has made the observations of its first step already.
-    let mut observe = run.from.is_none();
-    loop {
-        if observe {
-            if lp.is_sample(n) {
-                let phi = sys.order_parameter(m).map_err(Failure::Kernel)?;
-                lp.add_phi(n, phi);
-                observer.sample(&Sample::Phi {
-                    step: n,
-                    t: sys.time(),
-                    phi,
-                })?;
-            }
-            if lp.take_snapshot(n) {
-                observer.snapshot(sys.time(), &particles_of(&*sys))?;
-            }
-        }
-        observe = true;
-        observer.progress(n, lp.end);
-        if n >= lp.end {
-            break;
-        }
-        if observer.checkpoint_due(n) {
-            observer.checkpoint(&save(&*sys, Vec::new(), &lp, &run, report, start)?)?;
-        }
-        let next = lp.next_event(n);
-        sys.step(next - n).map_err(Failure::Kernel)?;
-        n = next;
-    }
+    let n = drive(
+        &mut *sys,
+        &mut lp,
+        &run,
+        observer,
+        report,
+        start,
+        &mut Phi { m: setup.cells },
+    )?;
     Ok(Outcome {
         counts: run.counts,
         placement: report,
@@ -442,7 +553,7 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
     let counts = run.counts;
     let mut sys = zeroed_system::<1, N, G, P>();
     let mut lp = RunLoop::new(setup, run.snapshot_times);
-    let mut meter = match run.from {
+    let meter = match run.from {
         Some(saved) => {
             restore(&mut *sys, &run, saved)?;
             lp.resume(saved)?;
@@ -458,49 +569,13 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
         }
     };
     observer.start(run.from)?;
-    let window_start = (setup.tau / setup.dt).round() as u64;
-    let measurable = counts.large >= 2;
-    let mut n = sys.step_count();
-    // A continued run has made the observations of its first step already.
-    let mut observe = run.from.is_none();
-    loop {
-        if observe {
-            if measurable {
-                meter.sample(&*sys).map_err(Failure::Kernel)?;
-            }
-            if measurable && lp.is_sample(n) {
-                let spacing = sys.large_spacing().map_err(Failure::Kernel)?;
-                observer.sample(&Sample::Line {
-                    step: n,
-                    t: sys.time(),
-                    span: spacing * (counts.large - 1) as f64,
-                    spacing,
-                    x_ave: meter.mean_spacing(),
-                })?;
-            }
-            if lp.take_snapshot(n) {
-                observer.snapshot(sys.time(), &particles_of(&*sys))?;
-            }
-        }
-        observe = true;
-        observer.progress(n, lp.end);
-        if n >= lp.end {
-            break;
-        }
-        if observer.checkpoint_due(n) {
-            let mut state = vec![0; meter.encoded_size()];
-            meter.encode(&mut state).map_err(Failure::Kernel)?;
-            observer.checkpoint(&save(&*sys, state, &lp, &run, None, start)?)?;
-        }
-        // Inside the window the meter needs every step.
-        let next = if n + 1 >= window_start {
-            n + 1
-        } else {
-            lp.next_event(n).min(window_start)
-        };
-        sys.step(next - n).map_err(Failure::Kernel)?;
-        n = next;
-    }
+    let mut line = Line {
+        meter,
+        window_start: (setup.tau / setup.dt).round() as u64,
+        large: counts.large,
+    };
+    let n = drive(&mut *sys, &mut lp, &run, observer, None, start, &mut line)?;
+    let meter = line.meter;
     Ok(Outcome {
         counts,
         placement: None,
