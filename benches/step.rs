@@ -4,8 +4,8 @@
 //! them: a call's first opening kick and last closing kick are passes of their own, which
 //! the steps in between share (so `step(1)` calls cost about a tenth more per step).
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use shaketray_kernel::{Counts, Params, PlacementOptions, System};
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use shaketray_kernel::{Counts, Params, PlacementOptions, System, Torus};
 
 type Paper2D = System<2, 8192, 8192, 49152>;
 /// Room for the size scan: W = 240 at (0.30, 0.25) is 95,328 particles.
@@ -94,6 +94,19 @@ fn order_parameter(c: &mut Criterion) {
     group.throughput(Throughput::Elements(sys.len() as u64));
     group.bench_function("m40_0.30_0.25", |b| {
         b.iter(|| sys.order_parameter(40).unwrap())
+    });
+    // A floor under Phi: the cell of every particle from its fixed-point coordinates, as
+    // Phi finds it (exact: one 64 x 64 -> 128-bit product per axis), and nothing else:
+    // no counting and none of Eq. 7's passes over the M^2 cells.
+    let coords = sys.coordinates();
+    group.bench_function("m40_floor_cells_only", |b| {
+        b.iter(|| {
+            let mut sum = 0usize;
+            for q in coords {
+                sum += Torus::bin(q[0], 40) + 40 * Torus::bin(q[1], 40);
+            }
+            black_box(sum)
+        })
     });
     group.finish();
 }

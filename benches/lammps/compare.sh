@@ -15,8 +15,10 @@
 # shaketray runs twice: the portable build (x86-64 baseline, what `cargo build --release`
 # gives) and one with RUSTFLAGS="-C target-cpu=native" (in target/native). The two must
 # end in the same state hash, which the script checks: no CPU-specific path may change a
-# result. Set NATIVE=0 to skip the native build. Each engine runs REPEAT times (default 3)
-# per point, taking turns, and the medians are compared.
+# result. Set NATIVE=0 to skip the native build. Each engine runs REPEAT times (default 5)
+# per point, taking turns. Two ratios are printed: of the medians, and of the best runs
+# (the least-disturbed run of each engine: on a shared machine other work only ever adds
+# time). Every run's figure is listed under its point, so the spread is in view.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 steps=${1:-20000}
@@ -31,7 +33,7 @@ if ! command -v lmp >/dev/null 2>&1; then
     exit 1
 fi
 native=${NATIVE:-1}
-repeat=${REPEAT:-3}
+repeat=${REPEAT:-5}
 cargo build --release --quiet -p shaketray-kernel --example timing
 timing=target/release/examples/timing
 if [ "$native" = 1 ]; then
@@ -44,9 +46,10 @@ trap 'rm -rf "$work"' EXIT
 
 ns_of() { sed -E 's/.* ([0-9.]+) ns\/particle-step.*/\1/' <<<"$1"; }
 hash_of() { sed -E 's/.*hash (0x[0-9a-f]+).*/\1/' <<<"$1"; }
-printf '%-12s %6s %6s %10s %10s %10s %7s %7s\n' "rho_L,rho_S" "N" "steps" "shaketray" "native" \
-    "LAMMPS" "ratio" "native"
+printf '%-12s %6s %6s %10s %10s %10s %7s %7s %7s\n' "rho_L,rho_S" "N" "steps" "shaketray" "native" \
+    "LAMMPS" "ratio" "native" "best"
 median() { python3 -c "import statistics, sys; print(f'{statistics.median(map(float, sys.argv[1:])):.2f}')" "$@"; }
+least() { python3 -c "import sys; print(f'{min(map(float, sys.argv[1:])):.2f}')" "$@"; }
 for ((k = 0; k < ${#points[@]}; k += 2)); do
     rl=${points[k]} rs=${points[k+1]}
     "$timing" export "$rl" "$rs" 1 "$w" "$work/state.data" 2>/dev/null
@@ -69,19 +72,22 @@ for ((k = 0; k < ${#points[@]}; k += 2)); do
             -var nsteps "$steps" -var dumpevery "$steps" -var dumpfile dump.txt \
             -var skin "$lammps_skin" -log none -screen lmp.out >/dev/null)
         loop=$(sed -nE 's/^Loop time of ([0-9.e+-]+) on 1 procs.*/\1/p' "$work/lmp.out")
-        lmp_all+=("$(python3 -c "print($loop * 1e9 / ($steps * $n))")")
+        lmp_all+=("$(python3 -c "print(f'{$loop * 1e9 / ($steps * $n):.2f}')")")
     done
     ours_ns=$(median "${ours_all[@]}")
     lmp_ns=$(median "${lmp_all[@]}")
     ratio=$(python3 -c "print(f'{$lmp_ns / $ours_ns:.2f}x')")
+    best=$(python3 -c "print(f'{$(least "${lmp_all[@]}") / $(least "${ours_all[@]}"):.2f}x')")
     native_ns=- native_ratio=-
     if [ "$native" = 1 ]; then
         native_ns=$(median "${native_all[@]}")
         native_ratio=$(python3 -c "print(f'{$lmp_ns / $native_ns:.2f}x')")
     fi
-    printf '%-12s %6s %6s %7s ns %7s ns %7s ns %7s %7s\n' "$rl,$rs" "$n" "$steps" "$ours_ns" \
-        "$native_ns" "$lmp_ns" "$ratio" "$native_ratio"
+    printf '%-12s %6s %6s %7s ns %7s ns %7s ns %7s %7s %7s\n' "$rl,$rs" "$n" "$steps" "$ours_ns" \
+        "$native_ns" "$lmp_ns" "$ratio" "$native_ratio" "$best"
+    echo "    runs (ns): shaketray ${ours_all[*]}; native ${native_all[*]:--}; LAMMPS ${lmp_all[*]}"
 done
 echo "(ns per particle-step, medians of $repeat runs each, the engines taking turns; ratio ="
-echo " LAMMPS time / shaketray time; native = the same code built with -C target-cpu=native,"
-echo " checked to end in the same state hash)"
+echo " LAMMPS time / shaketray time, of the medians; native = the same code built with"
+echo " -C target-cpu=native, checked to end in the same state hash; best = the fastest"
+echo " LAMMPS run / the fastest portable shaketray run)"
