@@ -607,17 +607,17 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut offsets = [[0i64; D]; CHUNK];
         for (owner_chunk, partner_chunk) in owners.chunks(CHUNK).zip(partners.chunks(CHUNK)) {
             let mut m = 0;
-            let near = |k: usize| {
-                let owner = owner_chunk[k];
-                let (i, j) = ((owner & OWNER_MASK) as usize, partner_chunk[k] as usize);
+            let near = |owner: u32, partner: u32| {
+                let (i, j) = ((owner & OWNER_MASK) as usize, partner as usize);
                 let off = Torus::offsets(slot(pos, i), slot(pos, j));
                 let d_sq = Spread::block_length_sq(&off);
                 (d_sq <= near_sq[(owner >> OWNER_BITS) as usize], off)
             };
-            let len = owner_chunk.len();
+            // Two pairs a turn, walked by slices (no index to check against the chunk).
+            let pairs = owner_chunk.chunks_exact(2).zip(partner_chunk.chunks_exact(2));
             let mut k = 0;
-            while k + 2 <= len {
-                let ((n0, o0), (n1, o1)) = (near(k), near(k + 1));
+            for (o, p) in pairs {
+                let ((n0, o0), (n1, o1)) = (near(o[0], p[0]), near(o[1], p[1]));
                 // m <= k < CHUNK.
                 touching[m % CHUNK] = k as u8;
                 offsets[m % CHUNK] = o0;
@@ -627,8 +627,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 m += n1 as usize;
                 k += 2;
             }
-            if k < len {
-                let (n0, o0) = near(k);
+            if let (&[owner], &[partner]) = (
+                owner_chunk.chunks_exact(2).remainder(),
+                partner_chunk.chunks_exact(2).remainder(),
+            ) {
+                let (n0, o0) = near(owner, partner);
                 touching[m % CHUNK] = k as u8;
                 offsets[m % CHUNK] = o0;
                 m += n0 as usize;
