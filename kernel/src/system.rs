@@ -602,8 +602,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         for (t, law) in laws_flat.iter().enumerate() {
             near_sq[t] = Spread::<D>::within_sq(law.reach, self.torus.per_cm);
         }
-        // Per picked pair of a chunk: its place in the chunk and its fixed-point offset.
-        let mut touching = [0u8; CHUNK];
+        // Per picked pair of a chunk: the pair (its owner and partner entries) and its
+        // fixed-point offset.
+        let mut touching = [[0u32; 2]; CHUNK];
         let mut offsets = [[0i64; D]; CHUNK];
         for (owner_chunk, partner_chunk) in owners.chunks(CHUNK).zip(partners.chunks(CHUNK)) {
             let mut m = 0;
@@ -615,33 +616,27 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             };
             // Two pairs a turn, walked by slices (no index to check against the chunk).
             let pairs = owner_chunk.chunks_exact(2).zip(partner_chunk.chunks_exact(2));
-            let mut k = 0;
             for (o, p) in pairs {
                 let ((n0, o0), (n1, o1)) = (near(o[0], p[0]), near(o[1], p[1]));
-                // m <= k < CHUNK.
-                touching[m % CHUNK] = k as u8;
+                // m is at most the number of pairs before this one, below CHUNK.
+                touching[m % CHUNK] = [o[0], p[0]];
                 offsets[m % CHUNK] = o0;
                 m += n0 as usize;
-                touching[m % CHUNK] = (k + 1) as u8;
+                touching[m % CHUNK] = [o[1], p[1]];
                 offsets[m % CHUNK] = o1;
                 m += n1 as usize;
-                k += 2;
             }
             if let (&[owner], &[partner]) = (
                 owner_chunk.chunks_exact(2).remainder(),
                 partner_chunk.chunks_exact(2).remainder(),
             ) {
                 let (n0, o0) = near(owner, partner);
-                touching[m % CHUNK] = k as u8;
+                touching[m % CHUNK] = [owner, partner];
                 offsets[m % CHUNK] = o0;
                 m += n0 as usize;
             }
-            for (&k, off) in touching[..m].iter().zip(&offsets[..m]) {
-                let owner = owner_chunk[k as usize];
-                let (i, j) = (
-                    (owner & OWNER_MASK) as usize,
-                    partner_chunk[k as usize] as usize,
-                );
+            for (&[owner, partner], off) in touching[..m].iter().zip(&offsets[..m]) {
+                let (i, j) = ((owner & OWNER_MASK) as usize, partner as usize);
                 let mut dr = [0.0; D];
                 for a in 0..D {
                     dr[a] = off[a] as f64 * unit;
@@ -986,7 +981,7 @@ pub(crate) fn params_words(p: &Params) -> [f64; 14] {
 }
 
 /// Pairs handled per batch in the force loop.
-const CHUNK: usize = 64; // at most 256: chunk offsets are held as u8
+const CHUNK: usize = 64;
 
 /// Default overlap limit, as a fraction of the pair's contact distance. The paper's soft
 /// contacts (k = 1e4) overlap deeply: measured maxima over the first 20-30 s, as fractions
