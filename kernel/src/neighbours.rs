@@ -344,7 +344,10 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         // Candidates of one particle gathered from its stencil rows (see below).
         const GATHER: usize = 16;
         const ROWS: usize = 5;
-        let mut gathered = [0u32; ROWS * GATHER];
+        // Room for ROWS * GATHER candidates, a power of two so that indices can be masked.
+        const GATHERED: usize = 128;
+        const _: () = assert!(ROWS * GATHER <= GATHERED);
+        let mut gathered = [0u32; GATHERED];
         let mut end = 0usize;
         for i in 0..n {
             let qi = pos[i];
@@ -383,18 +386,42 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
                     gathered[len..len + GATHER].copy_from_slice(&order[from..from + GATHER]);
                     len += to - from;
                 }
-                end = scan_run(&gathered[..len], i, qi, cut, pos, &mut self.partners, end);
+                // Only partners j > i are listed: keep those (in place, in order, without
+                // branching), so that the distance test runs on about half the candidates.
+                let mut kept = 0;
+                for k in 0..len {
+                    let entry = gathered[k % GATHERED];
+                    gathered[kept % GATHERED] = entry;
+                    kept += ((entry & !(1 << 31)) as usize > i) as usize;
+                }
+                end = scan_run::<false, D, N, P>(
+                    &gathered[..kept],
+                    i,
+                    qi,
+                    cut,
+                    pos,
+                    &mut self.partners,
+                    end,
+                );
             } else {
                 for r in 0..rows {
                     let row = row_start(r);
                     if whole_row {
                         let (from, to) = run_of(row + hx - reach, row + hx + reach);
-                        end = scan_run(&order[from..to], i, qi, cut, pos, &mut self.partners, end);
+                        end = scan_run::<true, D, N, P>(
+                            &order[from..to],
+                            i,
+                            qi,
+                            cut,
+                            pos,
+                            &mut self.partners,
+                            end,
+                        );
                     } else {
                         for &o in offsets {
                             let c = row + wrap(hx + o);
                             let (from, to) = run_of(c, c);
-                            end = scan_run(
+                            end = scan_run::<true, D, N, P>(
                                 &order[from..to],
                                 i,
                                 qi,
@@ -531,12 +558,12 @@ fn cell_of<const D: usize>(q: &[u64; D], side: usize) -> usize {
 }
 
 /// Append to `partners` (from slot `end`) the candidates j of `run` (entries j | s_j << 31)
-/// that are partners of particle i: j > i and within the squared cutoff for j's species,
-/// in blocks. Branch-free: every candidate is written and kept only if it qualifies (the
-/// tests are as good as random); the last slot of `partners` is scratch. Returns the new
-/// end.
+/// that are partners of particle i: j > i (tested if `ORDER`, else already true of every
+/// candidate) and within the squared cutoff for j's species, in blocks. Branch-free: every
+/// candidate is written and kept only if it qualifies (the tests are as good as random);
+/// the last slot of `partners` is scratch. Returns the new end.
 #[inline(always)]
-fn scan_run<const D: usize, const N: usize, const P: usize>(
+fn scan_run<const ORDER: bool, const D: usize, const N: usize, const P: usize>(
     run: &[u32],
     i: usize,
     qi: [u64; D],
@@ -549,7 +576,7 @@ fn scan_run<const D: usize, const N: usize, const P: usize>(
         let j = entry & !(1 << 31);
         let ju = j as usize;
         let d_sq = Spread::block_length_sq(&Torus::offsets(&qi, slot(pos, ju)));
-        let keep = (ju > i) & (d_sq <= cutoff_sq[(entry >> 31) as usize]);
+        let keep = (!ORDER || ju > i) & (d_sq <= cutoff_sq[(entry >> 31) as usize]);
         partners[end.min(P - 1)] = j;
         end += keep as usize;
     }

@@ -615,7 +615,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 (d_sq <= near_sq[(owner >> OWNER_BITS) as usize], off)
             };
             // Two pairs a turn, walked by slices (no index to check against the chunk).
-            let pairs = owner_chunk.chunks_exact(2).zip(partner_chunk.chunks_exact(2));
+            let pairs = owner_chunk
+                .chunks_exact(2)
+                .zip(partner_chunk.chunks_exact(2));
             for (o, p) in pairs {
                 let ((n0, o0), (n1, o1)) = (near(o[0], p[0]), near(o[1], p[1]));
                 // m is at most the number of pairs before this one, below CHUNK.
