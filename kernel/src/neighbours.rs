@@ -404,32 +404,18 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
                     end,
                 );
             } else {
+                let partners = &mut self.partners;
+                let mut scan = |(from, to): (usize, usize), end| {
+                    scan_run::<true, D, N, P>(&order[from..to], i, qi, cut, pos, partners, end)
+                };
                 for r in 0..rows {
                     let row = row_start(r);
                     if whole_row {
-                        let (from, to) = run_of(row + hx - reach, row + hx + reach);
-                        end = scan_run::<true, D, N, P>(
-                            &order[from..to],
-                            i,
-                            qi,
-                            cut,
-                            pos,
-                            &mut self.partners,
-                            end,
-                        );
+                        end = scan(run_of(row + hx - reach, row + hx + reach), end);
                     } else {
                         for &o in offsets {
                             let c = row + wrap(hx + o);
-                            let (from, to) = run_of(c, c);
-                            end = scan_run::<true, D, N, P>(
-                                &order[from..to],
-                                i,
-                                qi,
-                                cut,
-                                pos,
-                                &mut self.partners,
-                                end,
-                            );
+                            end = scan(run_of(c, c), end);
                         }
                     }
                 }
