@@ -35,10 +35,6 @@ fn phi_triple_sum(sigma: &[f64], m: usize) -> f64 {
     first - second
 }
 
-fn uniform(rng: &mut SplitMix64) -> f64 {
-    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-}
-
 #[test]
 fn matches_the_triple_sum_on_random_fields() {
     let mut rng = SplitMix64::new(7);
@@ -50,7 +46,7 @@ fn matches_the_triple_sum_on_random_fields() {
                 .map(|_| {
                     let nl = (rng.next_u64() % 3) as f64;
                     let ns = (rng.next_u64() % 5) as f64;
-                    if uniform(&mut rng) < 0.2 {
+                    if rng.next_unit() < 0.2 {
                         0.0
                     } else {
                         nl - 0.25 * ns

@@ -23,7 +23,7 @@ fn small_system(
     )
     .unwrap();
     let mut rng = shaketray_kernel::rng::SplitMix64::new(seed ^ 0x5eed);
-    let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+    let mut unit = || rng.next_unit() * 2.0 - 1.0;
     let species: Vec<Species> = (0..sys.len()).map(|i| sys.species(i)).collect();
     let positions: Vec<[f64; 2]> = (0..sys.len()).map(|i| sys.position(i)).collect();
     let velocities: Vec<[f64; 2]> = (0..sys.len())

@@ -19,6 +19,7 @@ use core::ptr::{null, null_mut};
 use shaketray::shaketray_status as S;
 use shaketray::*;
 use shaketray_kernel::hash::Fnv1a;
+use shaketray_kernel::rng::SplitMix64;
 
 /// `head.magic` of a live handle and of a released one (`ffi/src/engine.rs`); the program
 /// overwrites or forges only this word of a handle, never its tier.
@@ -124,22 +125,6 @@ pub const SPECIALS: [f64; 22] = [
     1.000_000_000_000_000_2,
     1e154,
 ];
-
-/// SplitMix64, to draw many values from one fuzzer word.
-struct Mix(u64);
-
-impl Mix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 // ---------------------------------------------------------------------------------------
 // Pointers the program passes
@@ -939,14 +924,14 @@ impl Harness<'_> {
         } else {
             40.0
         };
-        let mut mix = Mix(b.u64());
+        let mut mix = SplitMix64::new(b.u64());
         let codes = b.u8();
         let species: Vec<u8> = (0..n)
             .map(|i| match codes % 4 {
                 0 => (i % 2) as u8,
                 1 => u8::from(i >= n / 3),
-                2 => (mix.next() % 2) as u8,
-                _ => mix.next() as u8 % 3,
+                2 => (mix.next_u64() % 2) as u8,
+                _ => mix.next_u64() as u8 % 3,
             })
             .collect();
         let spacing = 1.2
@@ -964,9 +949,9 @@ impl Harness<'_> {
                         let cell = if a == 0 { i % per_row } else { i / per_row };
                         (cell as f64 + 0.5) * spacing
                     }
-                    1 => mix.unit() * w,
-                    2 => (mix.unit() - 0.5) * 1e6,
-                    _ => f64::from_bits(mix.next()),
+                    1 => mix.next_unit() * w,
+                    2 => (mix.next_unit() - 0.5) * 1e6,
+                    _ => f64::from_bits(mix.next_u64()),
                 }
             })
             .collect();
@@ -974,9 +959,9 @@ impl Harness<'_> {
         let velocities: Vec<f64> = (0..n * d)
             .map(|_| match vpattern {
                 0 => 0.0,
-                1 => (mix.unit() - 0.5) * 20.0,
-                2 => (mix.unit() - 0.5) * 1e12,
-                _ => f64::from_bits(mix.next()),
+                1 => (mix.next_unit() - 0.5) * 20.0,
+                2 => (mix.next_unit() - 0.5) * 1e12,
+                _ => f64::from_bits(mix.next_u64()),
             })
             .collect();
         let step = match b.u8() % 4 {
@@ -1797,23 +1782,23 @@ impl Harness<'_> {
         let limit = if b.bool() { 0.9 } else { b.f64_near(0.9) };
         s.extend_from_slice(&skin.to_bits().to_le_bytes());
         s.extend_from_slice(&limit.to_bits().to_le_bytes());
-        let mut mix = Mix(b.u64());
+        let mut mix = SplitMix64::new(b.u64());
         let codes = b.u8() % 8;
         for i in 0..n {
             s.push(match codes {
-                0 => mix.next() as u8,
+                0 => mix.next_u64() as u8,
                 1..=3 => (i % 2) as u8,
-                _ => (mix.next() % 2) as u8,
+                _ => (mix.next_u64() % 2) as u8,
             });
         }
         let pattern = b.u8() % 4;
-        let centre = mix.next();
+        let centre = mix.next_u64();
         for i in 0..n * d {
             let q = match pattern {
                 0 => centre,
-                1 => centre.wrapping_add(mix.next() >> 40),
+                1 => centre.wrapping_add(mix.next_u64() >> 40),
                 2 => (i as u64).wrapping_mul(u64::MAX / (n as u64 + 1)),
-                _ => mix.next(),
+                _ => mix.next_u64(),
             };
             s.extend_from_slice(&q.to_le_bytes());
         }
@@ -1821,9 +1806,9 @@ impl Harness<'_> {
         for _ in 0..2 * n * d {
             let v = match motion {
                 0 => 0.0,
-                1 => (mix.unit() - 0.5) * 10.0,
-                2 => SPECIALS[mix.next() as usize % SPECIALS.len()],
-                _ => f64::from_bits(mix.next()),
+                1 => (mix.next_unit() - 0.5) * 10.0,
+                2 => SPECIALS[mix.next_u64() as usize % SPECIALS.len()],
+                _ => f64::from_bits(mix.next_u64()),
             };
             s.extend_from_slice(&v.to_bits().to_le_bytes());
         }

@@ -287,7 +287,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             let kick = JIGGLE * max_move * 10.0;
             for i in 0..self.len {
                 for a in 0..D {
-                    let u = (rng.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0);
+                    let u = rng.next_unit();
                     let q = self.torus.units((2.0 * u - 1.0) * kick).unwrap_or(0);
                     self.pos[i][a] = Torus::shift(self.pos[i][a], q);
                 }

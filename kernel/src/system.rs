@@ -1052,7 +1052,7 @@ mod tests {
         let mut cases = specials.to_vec();
         for _ in 0..200_000 {
             let e = (r.next_u64() % 62) as i32 - 10; // 2^-10 .. 2^51
-            let m = (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64 + 1.0;
+            let m = r.next_unit() + 1.0;
             let mut x = libm::ldexp(m, e);
             if x >= DRIFT_LIMIT {
                 x = DRIFT_LIMIT - 1.0;

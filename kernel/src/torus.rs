@@ -146,7 +146,7 @@ mod tests {
             let bits = r.next_u64();
             // Random magnitudes from 2^-10 to 2^62, both signs, plus exact halves.
             let e = (bits % 72) as i32 - 10;
-            let m = (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64 + 1.0;
+            let m = r.next_unit() + 1.0;
             let mut x = libm::ldexp(m, e);
             if bits & 1 == 1 {
                 x = -x;
