@@ -9,30 +9,7 @@ mod invariants {
     include!("../kernel/fuzz/invariants.rs");
 }
 
-use std::path::PathBuf;
-
-fn replay(target: &str, check: fn(&[u8])) {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fuzz_regressions")
-        .join(target);
-    let mut inputs: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| {
-            path.is_file() && !path.file_name().unwrap().to_string_lossy().starts_with('.')
-        })
-        .collect();
-    inputs.sort();
-    // Trivial inputs first: every target must take them.
-    for trivial in [&[][..], &[0; 64][..], &[0xff; 64][..]] {
-        check(trivial);
-    }
-    for path in inputs {
-        let data = std::fs::read(&path).unwrap();
-        eprintln!("{target}: {}", path.display());
-        check(&data);
-    }
-}
+include!("../kernel/fuzz/replay.rs");
 
 #[test]
 fn snapshot_decode() {

@@ -137,6 +137,18 @@ enum Kind {
     Misaligned(usize),
 }
 
+impl Kind {
+    /// A pointer of this kind at `base`: NULL, `base` itself, or `k` bytes past it. The
+    /// callers' memory has room for what a call may touch past those bytes.
+    fn at<T>(self, base: *const u8) -> *const T {
+        match self {
+            Kind::Null => null(),
+            Kind::Valid => base as *const T,
+            Kind::Misaligned(k) => base.wrapping_add(k) as *const T,
+        }
+    }
+}
+
 fn kind(b: &mut Bytes, align: usize) -> Kind {
     match b.u8() % 8 {
         0 => Kind::Null,
@@ -146,6 +158,7 @@ fn kind(b: &mut Bytes, align: usize) -> Kind {
 }
 
 const SENTINEL: u8 = 0xa5;
+const SENTINEL_WORD: u64 = u64::from_ne_bytes([SENTINEL; 8]);
 
 /// An output of type `T` the library may write: sentinel-filled memory and a pointer of
 /// some kind into it.
@@ -165,19 +178,14 @@ impl<T: Copy> Out<T> {
     fn of_kind(kind: Kind) -> Self {
         assert!(align_of::<T>() <= 8);
         Out {
-            words: vec![u64::from_ne_bytes([SENTINEL; 8]); size_of::<T>() / 8 + 2],
+            words: vec![SENTINEL_WORD; size_of::<T>() / 8 + 2],
             kind,
             _t: PhantomData,
         }
     }
+    /// Into `words`, which has room for a T past 8 bytes.
     fn ptr(&mut self) -> *mut T {
-        let base = self.words.as_mut_ptr() as *mut u8;
-        match self.kind {
-            Kind::Null => null_mut(),
-            Kind::Valid => base as *mut T,
-            // SAFETY: within `words`, which has room for a T past 8 bytes.
-            Kind::Misaligned(k) => unsafe { base.add(k) as *mut T },
-        }
+        self.kind.at::<T>(self.words.as_mut_ptr() as *const u8) as *mut T
     }
     fn misaligned(&self) -> bool {
         matches!(self.kind, Kind::Misaligned(_))
@@ -185,7 +193,7 @@ impl<T: Copy> Out<T> {
     fn untouched(&self) -> bool {
         self.words
             .iter()
-            .all(|&w| w == u64::from_ne_bytes([SENTINEL; 8]))
+            .all(|&w| w == SENTINEL_WORD)
     }
     /// The value written (only after a successful call on a valid pointer).
     fn get(&self) -> T {
@@ -221,20 +229,15 @@ impl<T: Copy> OutBuf<T> {
         };
         let bytes = len * size_of::<T>() + 16;
         OutBuf {
-            words: vec![u64::from_ne_bytes([SENTINEL; 8]); bytes / 8 + 1],
+            words: vec![SENTINEL_WORD; bytes / 8 + 1],
             ptr_kind,
             len,
             _t: PhantomData,
         }
     }
+    /// Into `words`, which has 16 bytes of room past `len` elements.
     fn ptr(&mut self) -> *mut T {
-        let base = self.words.as_mut_ptr() as *mut u8;
-        match self.ptr_kind {
-            Kind::Null => null_mut(),
-            Kind::Valid => base as *mut T,
-            // SAFETY: within `words`, which has 16 bytes of room past `len` elements.
-            Kind::Misaligned(k) => unsafe { base.add(k) as *mut T },
-        }
+        self.ptr_kind.at::<T>(self.words.as_mut_ptr() as *const u8) as *mut T
     }
     fn misaligned(&self) -> bool {
         matches!(self.ptr_kind, Kind::Misaligned(_))
@@ -285,14 +288,9 @@ impl<T: Copy> InBuf<T> {
             _t: PhantomData,
         }
     }
+    /// Into `words`, where the values were copied.
     fn ptr(&self) -> *const T {
-        let base = self.words.as_ptr() as *const u8;
-        match self.ptr_kind {
-            Kind::Null => null(),
-            Kind::Valid => base as *const T,
-            // SAFETY: within `words`.
-            Kind::Misaligned(k) => unsafe { base.add(k) as *const T },
-        }
+        self.ptr_kind.at(self.words.as_ptr() as *const u8)
     }
     fn misaligned(&self) -> bool {
         matches!(self.ptr_kind, Kind::Misaligned(_))
