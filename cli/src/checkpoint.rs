@@ -30,7 +30,7 @@ use serde_json::Value;
 use shaketray_kernel::hash::Fnv1a;
 use shaketray_kernel::PlacementReport;
 
-use crate::files::write_atomic;
+use crate::files::{remove_if_present, temporary_prefix, write_atomic};
 use crate::run::SnapshotEntry;
 use crate::simulate::Saved;
 use crate::Failure;
@@ -307,19 +307,12 @@ pub fn read(dir: &Path) -> Result<Option<Checkpoint>, Failure> {
 /// Remove the checkpoint and any temporary file a killed writer left beside it.
 pub fn remove(dir: &Path) -> Result<(), Failure> {
     remove_stale_temporaries(dir);
-    match fs::remove_file(path(dir)) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(Failure::Io(format!(
-            "cannot remove {}: {e}",
-            path(dir).display()
-        ))),
-    }
+    remove_if_present(&path(dir))
 }
 
 /// Temporary checkpoint files of writers that were killed before their rename.
 pub fn remove_stale_temporaries(dir: &Path) {
-    let prefix = format!(".{FILE}.tmp-");
+    let prefix = temporary_prefix(FILE);
     if let Ok(entries) = fs::read_dir(dir) {
         for e in entries.flatten() {
             if e.file_name().to_string_lossy().starts_with(&prefix) {

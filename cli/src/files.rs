@@ -20,8 +20,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
         .file_name()
         .ok_or_else(|| Failure::Io(format!("{} is not a file name", path.display())))?;
     let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
+        "{}{}",
+        temporary_prefix(&name.to_string_lossy()),
         std::process::id()
     ));
     let io = |e: std::io::Error, what: &Path| Failure::Io(format!("{}: {e}", what.display()));
@@ -30,6 +30,24 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
     f.sync_all().map_err(|e| io(e, &tmp))?;
     drop(f);
     fs::rename(&tmp, path).map_err(|e| io(e, path))
+}
+
+/// How the temporary files of [`write_atomic`] for a file `name` begin (the writer's
+/// process id follows), so that ones a killed writer left can be found.
+pub fn temporary_prefix(name: &str) -> String {
+    format!(".{name}.tmp-")
+}
+
+/// Remove a file; one that is not there is no error.
+pub fn remove_if_present(path: &Path) -> Result<(), Failure> {
+    match fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Failure::Io(format!(
+            "cannot remove {}: {e}",
+            path.display()
+        ))),
+    }
 }
 
 /// Pretty JSON with a final newline; the same value always gives the same bytes.

@@ -17,7 +17,7 @@ use shaketray_kernel::hash::Fnv1a;
 use shaketray_kernel::{Counters, Counts, PlacementReport, Species};
 
 use crate::checkpoint::{self, Checkpoint, SeriesMark};
-use crate::files::{create_dir, read_csv, read_json, write_atomic, write_json};
+use crate::files::{create_dir, read_csv, read_json, remove_if_present, write_atomic, write_json};
 use crate::plot::{Curve, Figure, Format, Series, Snapshot};
 use crate::progress::{Progress, Style};
 use crate::setup::Setup;
@@ -830,17 +830,6 @@ pub fn execute_with(
     write_json(&dir.join(SUMMARY), &summary)?;
     checkpoint::remove(dir)?;
     Ok(summary)
-}
-
-fn remove_if_present(path: &Path) -> Result<(), Failure> {
-    match fs::remove_file(path) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(Failure::Io(format!(
-            "cannot remove {}: {e}",
-            path.display()
-        ))),
-    }
 }
 
 /// The summary of a finished run of `setup` in `dir`; refused if it is another run's.
