@@ -33,9 +33,8 @@
 //! [`SnapshotError::Population`] from [`AgglutinationMeter::sample`].
 
 use crate::error::{Error, Field, SnapshotError};
-use crate::hash::Fnv1a;
 use crate::params::Species;
-use crate::snapshot::{Reader, Writer};
+use crate::snapshot::{check_seal, open_frame, Writer};
 use crate::system::System;
 
 /// Magic of a saved meter state.
@@ -192,8 +191,7 @@ impl<const L: usize> AgglutinationMeter<L> {
             buf: &mut buf[..size],
             at: 0,
         };
-        w.put(METER_MAGIC);
-        w.put(&METER_FORMAT_VERSION.to_le_bytes());
+        w.begin(METER_MAGIC, METER_FORMAT_VERSION);
         let words = [
             self.start_step,
             self.end_step,
@@ -207,9 +205,7 @@ impl<const L: usize> AgglutinationMeter<L> {
         for word in words {
             w.put(&word.to_le_bytes());
         }
-        let mut h = Fnv1a::new();
-        h.bytes(&w.buf[..size - 8]);
-        w.put(&h.finish().to_le_bytes());
+        w.seal();
         Ok(size)
     }
 
@@ -217,24 +213,7 @@ impl<const L: usize> AgglutinationMeter<L> {
     /// where the saved one stopped. Refuses, with a [`SnapshotError`], anything but a whole,
     /// intact state of this format version that fits L (see the module docs).
     pub fn decode(buf: &[u8]) -> Result<Self, Error> {
-        if buf.len() < 8 {
-            return Err(SnapshotError::Truncated.into());
-        }
-        if &buf[..8] != METER_MAGIC {
-            return Err(SnapshotError::BadMagic.into());
-        }
-        if buf.len() < HEADER + 8 {
-            return Err(SnapshotError::Truncated.into());
-        }
-        let mut r = Reader { buf, at: 8 };
-        let version = r.u32();
-        if version != METER_FORMAT_VERSION {
-            return Err(SnapshotError::Version {
-                found: version,
-                expected: METER_FORMAT_VERSION,
-            }
-            .into());
-        }
+        let mut r = open_frame(buf, METER_MAGIC, METER_FORMAT_VERSION, HEADER)?;
         let [start_step, end_step, samples, spacing_sum, msd_sum, len] = [(); 6].map(|_| r.u64());
         if len > L as u64 {
             return Err(SnapshotError::Capacity {
@@ -244,18 +223,7 @@ impl<const L: usize> AgglutinationMeter<L> {
             .into());
         }
         let len = len as usize;
-        let size = Self::encoded_size_for(len);
-        if buf.len() < size {
-            return Err(SnapshotError::Truncated.into());
-        }
-        if buf.len() > size {
-            return Err(SnapshotError::Invalid.into());
-        }
-        let mut h = Fnv1a::new();
-        h.bytes(&buf[..size - 8]);
-        if h.finish() != (Reader { buf, at: size - 8 }).u64() {
-            return Err(SnapshotError::Checksum.into());
-        }
+        check_seal(buf, Self::encoded_size_for(len))?;
         let mut reference = heapless::Vec::new();
         for _ in 0..len {
             // Cannot fail: len <= L was checked.

@@ -50,6 +50,66 @@ impl Writer<'_> {
         self.buf[self.at..self.at + bytes.len()].copy_from_slice(bytes);
         self.at += bytes.len();
     }
+
+    /// The frame's head, which both saved formats share (this module's snapshot and the 1D
+    /// meter's state): an 8-byte magic and a u32 format version.
+    pub(crate) fn begin(&mut self, magic: &[u8; 8], version: u32) {
+        self.put(magic);
+        self.put(&version.to_le_bytes());
+    }
+
+    /// The frame's tail: the FNV-1a checksum of everything written before it.
+    pub(crate) fn seal(&mut self) {
+        let mut h = Fnv1a::new();
+        h.bytes(&self.buf[..self.at]);
+        self.put(&h.finish().to_le_bytes());
+    }
+}
+
+/// Open `buf` as a frame (see [`Writer::begin`]) of `magic` and `version` with at least
+/// `header` bytes before its checksum: a reader just past the version. Refuses short
+/// input, another magic and another version, in that order.
+pub(crate) fn open_frame<'a>(
+    buf: &'a [u8],
+    magic: &[u8; 8],
+    version: u32,
+    header: usize,
+) -> Result<Reader<'a>, SnapshotError> {
+    if buf.len() < 8 {
+        return Err(SnapshotError::Truncated);
+    }
+    if &buf[..8] != magic {
+        return Err(SnapshotError::BadMagic);
+    }
+    if buf.len() < header + 8 {
+        return Err(SnapshotError::Truncated);
+    }
+    let mut r = Reader { buf, at: 8 };
+    let found = r.u32();
+    if found != version {
+        return Err(SnapshotError::Version {
+            found,
+            expected: version,
+        });
+    }
+    Ok(r)
+}
+
+/// Check that a frame is exactly `size` bytes (the size its header implies) and that its
+/// last 8 are the checksum of the rest (see [`Writer::seal`]).
+pub(crate) fn check_seal(buf: &[u8], size: usize) -> Result<(), SnapshotError> {
+    if buf.len() < size {
+        return Err(SnapshotError::Truncated);
+    }
+    if buf.len() > size {
+        return Err(SnapshotError::Invalid);
+    }
+    let mut h = Fnv1a::new();
+    h.bytes(&buf[..size - 8]);
+    if h.finish() != (Reader { buf, at: size - 8 }).u64() {
+        return Err(SnapshotError::Checksum);
+    }
+    Ok(())
 }
 
 /// Reads little-endian fields one after another (also used for the 1D meter's state).
@@ -99,8 +159,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             buf: &mut buf[..size],
             at: 0,
         };
-        w.put(MAGIC);
-        w.put(&FORMAT_VERSION.to_le_bytes());
+        w.begin(MAGIC, FORMAT_VERSION);
         w.put(&(D as u32).to_le_bytes());
         w.put(&(N as u64).to_le_bytes());
         w.put(&(n as u64).to_le_bytes());
@@ -123,9 +182,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 }
             }
         }
-        let mut h = Fnv1a::new();
-        h.bytes(&w.buf[..size - 8]);
-        w.put(&h.finish().to_le_bytes());
+        w.seal();
         Ok(size)
     }
 
@@ -193,23 +250,7 @@ struct Header {
 
 /// Check a snapshot's framing, checksum and parameters without touching any system.
 fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, SnapshotError> {
-    if buf.len() < 8 {
-        return Err(SnapshotError::Truncated);
-    }
-    if &buf[..8] != MAGIC {
-        return Err(SnapshotError::BadMagic);
-    }
-    if buf.len() < HEADER + 8 {
-        return Err(SnapshotError::Truncated);
-    }
-    let mut r = Reader { buf, at: 8 };
-    let version = r.u32();
-    if version != FORMAT_VERSION {
-        return Err(SnapshotError::Version {
-            found: version,
-            expected: FORMAT_VERSION,
-        });
-    }
+    let mut r = open_frame(buf, MAGIC, FORMAT_VERSION, HEADER)?;
     let dim = r.u32();
     if dim != D as u32 {
         return Err(SnapshotError::Dimension {
@@ -226,23 +267,7 @@ fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, S
         });
     }
     let len = len as usize;
-    let size = snapshot_size(D, len);
-    if buf.len() < size {
-        return Err(SnapshotError::Truncated);
-    }
-    if buf.len() > size {
-        return Err(SnapshotError::Invalid);
-    }
-    let mut h = Fnv1a::new();
-    h.bytes(&buf[..size - 8]);
-    let stored = u64::from_le_bytes(
-        buf[size - 8..]
-            .try_into()
-            .map_err(|_| SnapshotError::Truncated)?,
-    );
-    if h.finish() != stored {
-        return Err(SnapshotError::Checksum);
-    }
+    check_seal(buf, snapshot_size(D, len))?;
     let step = r.u64();
     let mut w = [0.0; 14];
     for v in w.iter_mut() {
