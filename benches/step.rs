@@ -8,7 +8,7 @@ use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criteri
 use shaketray_kernel::{Counts, Params, PlacementOptions, System, Torus};
 
 type Paper2D = System<2, 8192, 8192, 49152>;
-/// Room for the size scan: W = 240 at (0.30, 0.25) is 95,328 particles.
+/// Room for the size scan: W = 250 at (0.30, 0.25) is over 100,000 particles.
 type Large2D = System<2, 131072, 131072, 786432>;
 type Line = System<1, 256, 256, 1536>;
 
@@ -55,11 +55,12 @@ fn step_2d(c: &mut Criterion) {
     group.finish();
 }
 
-/// Cost per particle-step from 2,648 to 95,328 particles at (0.30, 0.25): W = 40 .. 240.
+/// Cost per particle-step from 2,648 to over 100,000 particles at (0.30, 0.25): W = 40 .. 250
+/// (the W = 40, 80, 160, 240, and 250 to pass 100,000).
 fn size_scan(c: &mut Criterion) {
     let mut group = c.benchmark_group("size_scan_0.30_0.25");
     group.sample_size(20);
-    for w in [40.0, 80.0, 160.0, 240.0] {
+    for w in [40.0, 80.0, 160.0, 240.0, 250.0] {
         let mut sys = boxed::<Large2D>();
         warm_up(&mut sys, w, 0.30, 0.25);
         group.throughput(Throughput::Elements(STEPS * sys.len() as u64));
