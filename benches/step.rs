@@ -109,6 +109,49 @@ fn order_parameter(c: &mut Criterion) {
             black_box(sum)
         })
     });
+    // A lower floor for the same cells: the bin of each coordinate from two 32 x 32-bit
+    // products, floor(q M / 2^64) = (hi(q) M + (lo(q) M >> 32)) >> 32 (exact), over the
+    // coordinates laid flat, which the compiler turns into packed SSE2 multiplies. The
+    // kernel's Phi does not use it: in its fused loop (bin, then count) the scalar form is
+    // as fast. It is here so that the floor the README quotes is the lowest one measured.
+    let flat: Vec<u64> = coords.iter().flatten().copied().collect();
+    let bin32 = |q: u64| ((q >> 32) * 40 + (((q & 0xffff_ffff) * 40) >> 32)) >> 32;
+    for &q in &flat {
+        assert_eq!(bin32(q) as usize, Torus::bin(q, 40));
+    }
+    let mut bins = vec![0u32; flat.len()];
+    group.bench_function("m40_floor_bins_packed", |b| {
+        b.iter(|| {
+            for (o, &q) in bins.iter_mut().zip(black_box(&flat)) {
+                *o = bin32(q) as u32;
+            }
+            black_box(&bins);
+        })
+    });
+    // The second part's floor: counting precomputed cells, both species packed in one word
+    // per cell and four copies filled by turns, as Phi counts them (zeroing included).
+    let cells: Vec<usize> = coords
+        .iter()
+        .map(|q| Torus::bin(q[0], 40) + 40 * Torus::bin(q[1], 40))
+        .collect();
+    let species = sys.species_codes().to_vec();
+    let mut ways = vec![0u32; 4 * 1600];
+    group.bench_function("m40_floor_counts_only", |b| {
+        b.iter(|| {
+            ways.fill(0);
+            let (w01, w23) = ways.split_at_mut(3200);
+            let (w0, w1) = w01.split_at_mut(1600);
+            let (w2, w3) = w23.split_at_mut(1600);
+            let one = |s: u8| 1u32 << (16 * (s & 1) as u32);
+            for (c, s) in black_box(&cells).chunks_exact(4).zip(species.chunks_exact(4)) {
+                w0[c[0]] += one(s[0]);
+                w1[c[1]] += one(s[1]);
+                w2[c[2]] += one(s[2]);
+                w3[c[3]] += one(s[3]);
+            }
+            black_box(&ways);
+        })
+    });
     group.finish();
 }
 
