@@ -143,7 +143,10 @@ fn order_parameter(c: &mut Criterion) {
             let (w0, w1) = w01.split_at_mut(1600);
             let (w2, w3) = w23.split_at_mut(1600);
             let one = |s: u8| 1u32 << (16 * (s & 1) as u32);
-            for (c, s) in black_box(&cells).chunks_exact(4).zip(species.chunks_exact(4)) {
+            for (c, s) in black_box(&cells)
+                .chunks_exact(4)
+                .zip(species.chunks_exact(4))
+            {
                 w0[c[0]] += one(s[0]);
                 w1[c[1]] += one(s[1]);
                 w2[c[2]] += one(s[2]);
