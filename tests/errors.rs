@@ -267,3 +267,132 @@ fn messages_name_the_field_and_value() {
         "tray friction mu_L = NaN is not finite"
     );
 }
+
+/// What a refused `init_*` must leave alone: the state, its step count and readiness.
+fn observed<const D: usize, const N: usize, const G: usize, const P: usize>(
+    sys: &shaketray_kernel::System<D, N, G, P>,
+) -> (u64, usize, u64, bool) {
+    (
+        sys.state_hash(),
+        sys.len(),
+        sys.step_count(),
+        sys.is_ready(),
+    )
+}
+
+#[test]
+fn refused_inits_leave_the_state_as_it_was() {
+    // Each call below is refused for its arguments, before the old state is touched, so
+    // the running system is left as it was and steps on exactly as a twin that never saw
+    // the refusals.
+    let mut small = Params::paper_2d();
+    small.box_size = 10.0;
+    let counts = small.counts_for_area_fractions(0.2, 0.2).unwrap();
+    let options = PlacementOptions::default();
+    let (mut sys, mut twin) = (boxed::<Small2D>(), boxed::<Small2D>());
+    for s in [&mut sys, &mut twin] {
+        s.init_random(&small, counts, 4, &options).unwrap();
+        s.step(30).unwrap();
+    }
+    let before = observed(&*sys);
+    let mut bad = small;
+    bad.dt = f64::NAN;
+    type Init = dyn Fn(&mut Small2D) -> Result<(), Error>;
+    let refusals: [(&str, Box<Init>); 7] = [
+        (
+            "NaN dt",
+            Box::new(move |s| s.init_random(&bad, counts, 1, &options).map(|_| ())),
+        ),
+        (
+            "past the capacity",
+            Box::new(move |s| {
+                let many = Counts {
+                    large: 600,
+                    small: 0,
+                };
+                s.init_random(&small, many, 1, &options).map(|_| ())
+            }),
+        ),
+        (
+            "past the densest packing",
+            Box::new(move |s| {
+                let crowd = Counts {
+                    large: 200,
+                    small: 200,
+                };
+                s.init_random(&small, crowd, 1, &options).map(|_| ())
+            }),
+        ),
+        (
+            "negative tolerance",
+            Box::new(move |s| {
+                let o = PlacementOptions {
+                    tolerance_fraction: -1.0,
+                    ..options
+                };
+                s.init_random(&small, counts, 1, &o).map(|_| ())
+            }),
+        ),
+        (
+            "lengths differ",
+            Box::new(move |s| {
+                let state = ExplicitState {
+                    species: &[Species::Large, Species::Small],
+                    positions: &[[1.0, 1.0]],
+                    velocities: &[[0.0; 2]; 2],
+                    step: 0,
+                };
+                s.init_explicit(&small, &state)
+            }),
+        ),
+        (
+            "infinite velocity",
+            Box::new(move |s| {
+                let state = ExplicitState {
+                    species: &[Species::Large, Species::Small],
+                    positions: &[[1.0, 1.0], [5.0, 5.0]],
+                    velocities: &[[0.0, 0.0], [0.0, f64::INFINITY]],
+                    step: 0,
+                };
+                s.init_explicit(&small, &state)
+            }),
+        ),
+        (
+            "block in 2D",
+            Box::new(move |s| s.init_block(&small, counts)),
+        ),
+    ];
+    for (name, init) in &refusals {
+        assert!(init(&mut sys).is_err(), "{name}: accepted");
+        assert_eq!(observed(&*sys), before, "{name}: the state changed");
+    }
+    sys.step(40).unwrap();
+    twin.step(40).unwrap();
+    assert_eq!(observed(&*sys), observed(&*twin));
+
+    // 1D: a block that does not fit.
+    let p1 = Params::paper_1d();
+    let mut line = boxed::<Line>();
+    line.init_block(
+        &p1,
+        Counts {
+            large: 8,
+            small: 16,
+        },
+    )
+    .unwrap();
+    line.step(10).unwrap();
+    let before = observed(&*line);
+    let err = line
+        .init_block(
+            &p1,
+            Counts {
+                large: 30,
+                small: 0,
+            },
+        )
+        .unwrap_err();
+    assert!(matches!(err, Error::BlockDoesNotFit { .. }), "{err}");
+    assert_eq!(observed(&*line), before);
+    line.step(1).unwrap();
+}

@@ -315,20 +315,18 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
     }
 
     fn set_state(&mut self, init: &Init<'_>) -> Result<(), Error> {
-        self.meter = M::off();
-        self.head.placement = PlacementReport::default();
         let cfg = self.head.config;
+        // The handle's own settings, the same at every call: they change no result.
         if cfg.skin > 0.0 {
             self.sys.set_neighbour_skin(cfg.skin)?;
         }
         self.sys.set_overlap_limit(cfg.overlap_limit)?;
-        match *init {
-            Init::Random { counts, seed } => {
-                self.head.placement =
-                    self.sys
-                        .init_random(&cfg.params, counts, seed, &cfg.placement)?;
-            }
-            Init::Block { counts } => self.sys.init_block(&cfg.params, counts)?,
+        let placed = match *init {
+            Init::Random { counts, seed } => self
+                .sys
+                .init_random(&cfg.params, counts, seed, &cfg.placement)
+                .map(Some),
+            Init::Block { counts } => self.sys.init_block(&cfg.params, counts).map(|()| None),
             Init::Explicit {
                 species,
                 positions,
@@ -341,9 +339,23 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
                     velocities: as_points::<D>(velocities),
                     step,
                 };
-                self.sys.init_explicit(&cfg.params, &state)?;
+                self.sys.init_explicit(&cfg.params, &state).map(|()| None)
+            }
+        };
+        match placed {
+            Ok(report) => self.head.placement = report.unwrap_or_default(),
+            Err(e) => {
+                // A refused argument changes nothing: the state, its meter and its
+                // placement report stay. A state that failed while being built leaves the
+                // system empty, and nothing of the old state is kept.
+                if !self.sys.is_ready() {
+                    self.meter = M::off();
+                    self.head.placement = PlacementReport::default();
+                }
+                return Err(e);
             }
         }
+        self.meter = M::off();
         self.meter.start(&self.sys, &cfg)
     }
 

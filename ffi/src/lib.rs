@@ -1115,8 +1115,11 @@ pub unsafe extern "C" fn shaketray_free(sys: *mut shaketray_system) -> shaketray
 /// (2D only): uniform random positions relaxed until no pair overlaps by more than
 /// `placement_tolerance` of its smaller diameter, at rest, step 0. The particles are
 /// numbered in a row-major scan of the box, neighbours near in memory (read their species
-/// with `shaketray_copy_species`). On failure the system may be left empty (not ready):
-/// set a state again.
+/// with `shaketray_copy_species`). A refused argument (area fractions or counts out of
+/// range, more particles than the capacity, more disc area than the densest packing)
+/// changes nothing: the state before the call, and its meter, stay. A placement that fails
+/// or a placed state whose first force evaluation fails leaves the system empty (not
+/// ready): set a state again.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
@@ -1139,7 +1142,8 @@ pub unsafe extern "C" fn shaketray_set_area_fractions(
 
 /// Replace the state by a random state of `n_large` L and `n_small` S particles from
 /// `seed` (1D or 2D; as `shaketray_set_area_fractions`; in 1D the L particles come
-/// first). On failure the system may be left empty.
+/// first). A refused argument changes nothing; a failed placement leaves the system
+/// empty.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`,
@@ -1157,8 +1161,10 @@ pub unsafe extern "C" fn shaketray_set_random(
 }
 
 /// Replace the state by the 1D unmixed block (1D only): L centres one D_L apart from
-/// x = 0, S particles spread evenly over the rest of the line, all at rest, step 0. On
-/// failure the system may be left empty.
+/// x = 0, S particles spread evenly over the rest of the line, all at rest, step 0. A
+/// refused argument (a 2D system, more particles than the capacity, a block that does not
+/// fit) changes nothing; a block whose first force evaluation fails leaves the system
+/// empty.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
@@ -1179,8 +1185,9 @@ pub unsafe extern "C" fn shaketray_set_block(
 /// (`SHAKETRAY_SPECIES_LARGE` = 0, `SHAKETRAY_SPECIES_SMALL` = 1), `positions[n * D]` in
 /// cm (particle-major: x0, y0, x1, y1, ... in 2D; any finite value, wrapped into [0, W)),
 /// `velocities[n * D]` in cm/s, and the step count `step` (time is step * dt). The arrays
-/// may be NULL when `n` is 0. On failure the system may be left empty (an argument refused
-/// before loading, such as a bad species code, changes nothing).
+/// may be NULL when `n` is 0. A refused argument (a bad species code, a non-finite value,
+/// more particles than the capacity) changes nothing; a state refused once loaded
+/// (overlapping past the limit) leaves the system empty.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`,

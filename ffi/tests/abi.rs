@@ -389,9 +389,108 @@ fn capacity_dimension_and_readiness_are_checked() {
             St::PlacementFailed,
             "30 cm of L on a 20 cm line"
         );
-        assert_eq!(shaketray_step(line.0, 1), St::NotReady);
-        assert_eq!(shaketray_mean_large_spacing(line.0, &mut x), St::NotReady);
+        // Refused before anything was overwritten: the block state is still there.
+        assert_eq!(shaketray_step(line.0, 1), St::Ok);
+        // A placement that fails while relaxing leaves the system empty.
+        let crowded = Sys::area_fractions(&p2, 0.02, 0.02, 1);
+        let mut tight = p2;
+        tight.box_size = 6.0;
+        let mut small = null_mut();
+        assert_eq!(shaketray_new(&tight, 400, &mut small), St::Ok);
+        let small = Sys(small);
+        assert_eq!(shaketray_set_area_fractions(small.0, 0.02, 0.02, 1), St::Ok);
+        assert_eq!(
+            shaketray_set_area_fractions(small.0, 0.44, 0.45, 1),
+            St::PlacementFailed,
+            "{}",
+            message(small.0)
+        );
+        assert_eq!(shaketray_step(small.0, 1), St::NotReady);
+        assert_eq!(shaketray_step(crowded.0, 1), St::Ok);
     }
+}
+
+#[test]
+fn a_refused_state_changes_nothing() {
+    // Each refusal below comes before the old state is touched: the state, its step
+    // count and the 1D meter's samples stay, and stepping on gives what a twin that never
+    // saw the refusals gives.
+    let mut p = defaults(1);
+    p.meter_start = 0.0;
+    p.meter_end = 1.0;
+    let line = Sys::block(&p, 8, 16);
+    let twin = Sys::block(&p, 8, 16);
+    line.step(50);
+    twin.step(50);
+    let mut before = (0, 0, 0.0);
+    let mut after = (0, 0, 0.0);
+    let observe = |s: &Sys, o: &mut (u64, u64, f64)| unsafe {
+        o.0 = s.hash();
+        assert_eq!(shaketray_meter_samples(s.0, &mut o.1), St::Ok);
+        assert_eq!(shaketray_mean_large_spacing(s.0, &mut o.2), St::Ok);
+    };
+    observe(&line, &mut before);
+    assert!(before.1 > 0, "the meter is sampling");
+    let species = [0u8, 1];
+    let positions = [1.0, f64::NAN];
+    let velocities = [0.0, 0.0];
+    unsafe {
+        let refusals = [
+            (shaketray_set_block(line.0, 30, 0), St::PlacementFailed),
+            (shaketray_set_block(line.0, 9000, 0), St::CapacityExceeded),
+            (shaketray_set_random(line.0, 30, 0, 1), St::PlacementFailed),
+            (
+                shaketray_set_explicit(
+                    line.0,
+                    2,
+                    species.as_ptr(),
+                    positions.as_ptr(),
+                    velocities.as_ptr(),
+                    7,
+                ),
+                St::InvalidArgument,
+            ),
+        ];
+        for (k, (got, want)) in refusals.into_iter().enumerate() {
+            assert_eq!(got, want, "refusal {k}: {}", message(line.0));
+            observe(&line, &mut after);
+            assert_eq!(
+                (after.0, after.1, after.2.to_bits()),
+                (before.0, before.1, before.2.to_bits()),
+                "refusal {k} changed the state or its meter"
+            );
+        }
+    }
+    line.step(100);
+    twin.step(100);
+    observe(&line, &mut after);
+    observe(&twin, &mut before);
+    assert_eq!(
+        (after.0, after.1, after.2.to_bits()),
+        (before.0, before.1, before.2.to_bits())
+    );
+
+    // 2D: counts past the capacity and past the densest packing.
+    let p2 = defaults(2);
+    let sys = Sys::area_fractions(&p2, 0.05, 0.05, 3);
+    sys.step(20);
+    let hash = sys.hash();
+    unsafe {
+        assert_eq!(
+            shaketray_set_random(sys.0, 9000, 9000, 1),
+            St::CapacityExceeded
+        );
+        assert_eq!(
+            shaketray_set_random(sys.0, 3000, 3000, 1),
+            St::PlacementFailed
+        );
+        assert_eq!(
+            shaketray_set_area_fractions(sys.0, 0.3, 0.95, 1),
+            St::InvalidArgument
+        );
+    }
+    assert_eq!(sys.hash(), hash);
+    sys.step(1);
 }
 
 #[test]

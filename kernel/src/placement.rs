@@ -66,8 +66,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// (rows of cells about one L diameter high, ascending y, then ascending x), so that
     /// neighbours in space are near in memory; in 1D L particles come first.
     ///
-    /// A density the relaxation cannot bring under the tolerance is
-    /// [`Error::PlacementFailed`]; the system is then left empty, never overlapping.
+    /// A refusal of the arguments (a tolerance that is not positive, parameters that do
+    /// not validate, more particles than N, more disc area than the densest packing or more
+    /// diameter than the line: [`Error::TooDense`]) changes nothing. A density the
+    /// relaxation cannot bring under the tolerance is [`Error::PlacementFailed`]; the
+    /// system is then left empty, never overlapping.
     pub fn init_random(
         &mut self,
         params: &Params,
@@ -88,15 +91,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 value: frac,
             });
         }
-        self.configure(params, counts.total())?;
+        Self::admit(params, counts.total())?;
         // Refuse at once what no relaxation can reach: more disc area than the hexagonal
         // packing covers (2D), more total diameter than the line (1D).
         let filled = packing_fraction::<D>(params, counts);
         let limit = if D == 1 { 1.0 } else { HEXAGONAL_PACKING };
         if !(filled < limit) {
-            self.len = 0;
             return Err(Error::TooDense { filled, limit });
         }
+        // Everything is checked: from here on the system is overwritten.
+        self.configure(params, counts.total())?;
         let d_min = libm::fmin(params.species[0].diameter, params.species[1].diameter);
         let mut rng = SplitMix64::new(seed);
         for i in 0..self.len {

@@ -156,11 +156,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
     }
 
-    /// Validate `params` and set up everything derived from them (Eq. 1's gamma_ij once).
-    /// Leaves the system empty and not ready.
-    pub(crate) fn configure(&mut self, params: &Params, len: usize) -> Result<(), Error> {
-        self.ready = false;
-        self.len = 0;
+    /// Refuse `params` that do not validate and `len` past the capacity N. Changes nothing:
+    /// the `init_*` calls check with it before they overwrite the state.
+    pub(crate) fn admit(params: &Params, len: usize) -> Result<(), Error> {
         params.validate()?;
         if len > N {
             return Err(Error::CapacityExceeded {
@@ -168,6 +166,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 capacity: N,
             });
         }
+        Ok(())
+    }
+
+    /// Validate `params` (as [`admit`](Self::admit): a refusal changes nothing) and set up
+    /// everything derived from them (Eq. 1's gamma_ij once). Leaves the system holding
+    /// `len` particles still to be written, not ready.
+    pub(crate) fn configure(&mut self, params: &Params, len: usize) -> Result<(), Error> {
+        Self::admit(params, len)?;
+        self.ready = false;
+        self.len = 0;
         self.params = *params;
         self.torus = Torus::new(params.box_size);
         let gamma = params.damping_matrix();
@@ -233,7 +241,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
     }
 
-    /// Load an explicit state. The system is left not ready if anything is refused.
+    /// Load an explicit state.
+    ///
+    /// A refused argument (lengths that differ, parameters that do not validate, more
+    /// particles than N, a value that is not finite) changes nothing. A state refused once
+    /// loaded (pairs overlapping past the limit, contacts past the pair capacity, forces
+    /// that overflow) leaves the system empty and not ready.
     pub fn init_explicit(
         &mut self,
         params: &Params,
@@ -241,30 +254,31 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     ) -> Result<(), Error> {
         let n = state.species.len();
         if state.positions.len() != n || state.velocities.len() != n {
-            self.ready = false;
             return Err(Error::LengthMismatch {
                 species: n,
                 positions: state.positions.len(),
                 velocities: state.velocities.len(),
             });
         }
+        Self::admit(params, n)?;
+        for (i, (x, v)) in state.positions.iter().zip(state.velocities).enumerate() {
+            if x.iter().any(|c| !c.is_finite()) {
+                return Err(Error::StateNotFinite {
+                    field: Field::Position,
+                    index: i,
+                });
+            }
+            if v.iter().any(|c| !c.is_finite()) {
+                return Err(Error::StateNotFinite {
+                    field: Field::Velocity,
+                    index: i,
+                });
+            }
+        }
+        // Everything is checked: from here on the system is overwritten.
         self.configure(params, n)?;
         for i in 0..n {
             for a in 0..D {
-                if !state.positions[i][a].is_finite() {
-                    self.len = 0;
-                    return Err(Error::StateNotFinite {
-                        field: Field::Position,
-                        index: i,
-                    });
-                }
-                if !state.velocities[i][a].is_finite() {
-                    self.len = 0;
-                    return Err(Error::StateNotFinite {
-                        field: Field::Velocity,
-                        index: i,
-                    });
-                }
                 self.pos[i][a] = self.torus.coordinate(state.positions[i][a]);
                 self.vel[i][a] = state.velocities[i][a];
             }
@@ -277,11 +291,15 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// The 1D unmixed block state (MODEL.md section 4): L centres one D_L apart from x = 0,
     /// S particles spread evenly over the rest of the line, all at rest. L particles are
     /// numbered 0..N_L along the block, S particles after them.
+    ///
+    /// A refusal (a 2D system, parameters that do not validate, more particles than N, a
+    /// block that does not fit on the line) changes nothing; a block whose first force
+    /// evaluation fails leaves the system empty and not ready.
     pub fn init_block(&mut self, params: &Params, counts: Counts) -> Result<(), Error> {
         if D != 1 {
             return Err(Error::WrongDimension { needs: 1, have: D });
         }
-        self.configure(params, counts.total())?;
+        Self::admit(params, counts.total())?;
         let d_l = params.species[LARGE].diameter;
         let d_s = params.species[SMALL].diameter;
         let w = params.box_size;
@@ -299,13 +317,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         // S-S spacing must be at least D_S and each S must clear the L block's ends by
         // (D_L + D_S)/2, i.e. spacing/2 >= D_S/2 at either end.
         if spacing < d_s || free < 0.0 {
-            self.len = 0;
             let needed = counts.large as f64 * d_l + counts.small as f64 * d_s;
             return Err(Error::BlockDoesNotFit {
                 needed,
                 box_size: w,
             });
         }
+        // Everything is checked: from here on the system is overwritten.
+        self.configure(params, counts.total())?;
         for i in 0..counts.large {
             self.species[i] = Species::Large as u8;
             self.pos[i][0] = self.torus.coordinate(i as f64 * d_l);

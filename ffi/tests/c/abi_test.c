@@ -263,8 +263,13 @@ static void test_capacity_dimension_readiness(void) {
     EXPECT(shaketray_order_parameter(line, 40, &x), SHAKETRAY_STATUS_WRONG_DIMENSION);
     EXPECT(shaketray_mean_large_spacing(line, &x), SHAKETRAY_STATUS_NO_VALUE);
     CHECK(contains(message(line), "has not started"));
+    uint64_t before = 0, after = 0;
+    OK(shaketray_state_hash(line, &before));
     EXPECT(shaketray_set_block(line, 30, 0), SHAKETRAY_STATUS_PLACEMENT_FAILED);
-    EXPECT(shaketray_step(line, 1), SHAKETRAY_STATUS_NOT_READY);
+    /* Refused before anything was overwritten: the block state is still there. */
+    OK(shaketray_state_hash(line, &after));
+    CHECK(after == before);
+    OK(shaketray_step(line, 1));
     OK(shaketray_free(line));
 }
 
