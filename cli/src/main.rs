@@ -2,7 +2,7 @@
 //!
 //! - `run`: one 2D or 1D simulation; Phi(t) or the L span as CSV, snapshots as PNG, a
 //!   summary JSON; a checkpoint every minute, from which `--resume` continues a killed run
-//!   bit-exactly.
+//!   bit-exactly; SIGTERM or Ctrl-C saves one and stops.
 //! - `sweep`: a grid of runs (the paper's Figs. 1, 2, 3, 6 or any grid), in parallel,
 //!   resumable, shardable across machines.
 //! - `merge`: put the points of sharded sweeps run elsewhere into one folder.
@@ -17,6 +17,7 @@ mod progress;
 mod run;
 mod setup;
 mod simulate;
+mod stop;
 mod sweep;
 
 use std::process::ExitCode;
@@ -32,12 +33,17 @@ pub enum Failure {
     Kernel(shaketray_kernel::Error),
     /// A file could not be read or written (exit 1).
     Io(String),
+    /// A run stopped on a signal after saving its checkpoint (exit 128 + the signal: 130
+    /// for SIGINT, 143 for SIGTERM).
+    Stopped { signal: i32, message: String },
 }
 
 impl std::fmt::Display for Failure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Failure::Usage(m) | Failure::Io(m) => write!(f, "{m}"),
+            Failure::Usage(m) | Failure::Io(m) | Failure::Stopped { message: m, .. } => {
+                write!(f, "{m}")
+            }
             Failure::Kernel(e) => write!(f, "{e}"),
         }
     }
@@ -105,6 +111,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Stopped { signal, message }) => {
+            eprintln!("stopped: {message}");
+            ExitCode::from(u8::try_from(128 + signal).unwrap_or(1))
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(match e {

@@ -44,6 +44,13 @@ impl Progress {
         }
     }
 
+    /// End a bar drawn part way, so that what is printed next starts a line of its own.
+    pub fn break_line(&mut self) {
+        if self.style == Style::Bar && self.last_draw.is_some() {
+            eprintln!();
+        }
+    }
+
     /// Update; `note` is appended to the line (e.g. the current Phi).
     pub fn update(&mut self, done: u64, total: u64, note: &str) {
         let now = Instant::now();

@@ -194,7 +194,8 @@ pub struct RunArgs {
     #[arg(long)]
     pub resume: bool,
     /// Save a checkpoint into --out every this many seconds of wall-clock time, at the next
-    /// sample or snapshot (0: none but those of --checkpoint-every-steps)
+    /// sample or snapshot (0: none but those of --checkpoint-every-steps); SIGTERM or
+    /// Ctrl-C always saves one there and stops (exit 143 or 130)
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
     pub checkpoint_every: f64,
     /// Also save a checkpoint at the first sample or snapshot (in the 1D window: any step)
@@ -541,6 +542,10 @@ impl Observer for RunWriter<'_> {
     }
 
     fn checkpoint_due(&mut self, step: u64) -> bool {
+        // A signal asked the run to stop: save here, whatever the schedule.
+        if crate::stop::requested().is_some() {
+            return true;
+        }
         let (at, when) = self.last_checkpoint;
         if self.checkpoints.every_steps.is_some_and(|k| step >= at + k) {
             return true;
@@ -572,6 +577,20 @@ impl Observer for RunWriter<'_> {
         checkpoint::write(self.dir, &c, self.setup.dt)?;
         self.last_checkpoint = (saved.step, Instant::now());
         self.last_clock = saved.step;
+        if let Some(signal) = crate::stop::requested() {
+            self.progress.break_line();
+            return Err(Failure::Stopped {
+                signal,
+                message: format!(
+                    "{} at t = {} s (step {}); checkpoint saved in {}: continue with the \
+                     same command and --resume",
+                    crate::stop::name(signal),
+                    fmt_t(saved.step as f64 * self.setup.dt),
+                    saved.step,
+                    checkpoint::path(self.dir).display()
+                ),
+            });
+        }
         Ok(())
     }
 }
@@ -657,6 +676,7 @@ pub fn command(a: &RunArgs) -> Result<(), Failure> {
             Start::Fresh
         },
     };
+    crate::stop::install()?;
     let summary = execute_with(
         &setup,
         a.snapshots.clone(),

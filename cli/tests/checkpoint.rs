@@ -378,3 +378,103 @@ fn damaged_or_foreign_checkpoints_are_refused_and_nothing_changes() {
     refused(&args, 2, &["unfinished run", "--resume"]);
     assert_eq!(everything(&out), before);
 }
+
+/// Send the signal `name` (as `kill -s` spells it) to a running child.
+fn send(child: &std::process::Child, name: &str) {
+    let status = Command::new("kill")
+        .args(["-s", name, &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(status.success(), "kill -s {name}");
+}
+
+/// Start `args` with stderr into `log`, wait until the log shows `lines` progress lines
+/// (the run is under way), send the signal `name`, and return the exit code and the log.
+fn signal_when(args: &[String], log: &Path, lines: usize, name: &str) -> (Option<i32>, String) {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(fs::File::create(log).unwrap())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while fs::read_to_string(log).unwrap().matches(" elapsed").count() < lines {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "ended before {lines} progress lines:\n{}",
+            fs::read_to_string(log).unwrap()
+        );
+        assert!(start.elapsed() < Duration::from_secs(120), "no progress");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    send(&child, name);
+    let status = child.wait().unwrap();
+    (status.code(), fs::read_to_string(log).unwrap())
+}
+
+#[test]
+fn a_signalled_run_saves_a_checkpoint_stops_and_resumes_to_the_uninterrupted_result() {
+    // Periodic checkpoints off: SIGTERM (what a batch scheduler sends at a job's time
+    // limit) stops the run at its next sample with a checkpoint and exit 143; SIGINT
+    // (Ctrl-C) stops the resumed run the same way with 130; a last --resume ends with the
+    // files of the run that was never stopped, byte for byte.
+    let base = [
+        "run",
+        "--w",
+        "8",
+        "--cells",
+        "8",
+        "--t-end",
+        "2.5",
+        "--snapshots",
+        "0,0.6,1.2,2.5",
+    ];
+    let dir = scratch("signal");
+    let whole = dir.join("whole");
+    ok(&args_with(&base, &whole, &["--quiet"]));
+    let stopped = dir.join("stopped");
+    let args = args_with(&base, &stopped, &["--checkpoint-every", "0"]);
+    let mut resume = args.clone();
+    resume.push("--resume".into());
+    let log = dir.join("stderr.txt");
+    let mut last_step = 0;
+    for (a, name, code) in [(&args, "TERM", 143), (&resume, "INT", 130)] {
+        // The progress lines (stderr is not a terminal) come at every tenth of the way: the
+        // third is about 20% in.
+        let (got, stderr) = signal_when(a, &log, 3, name);
+        assert_eq!(got, Some(code), "SIG{name}:\n{stderr}");
+        let said = format!("stopped: SIG{name} at t = ");
+        assert!(stderr.contains(&said), "no '{said}' in:\n{stderr}");
+        assert!(stderr.contains("--resume"), "{stderr}");
+        assert!(stopped.join("checkpoint.bin").exists(), "no checkpoint");
+        assert!(
+            !stopped.join("summary.json").exists(),
+            "claims to be finished"
+        );
+        let step: u64 = stderr
+            .split("(step ")
+            .last()
+            .and_then(|s| s.split(')').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no step in:\n{stderr}"));
+        assert!(step > last_step, "step {step} after {last_step}");
+        if last_step > 0 {
+            assert_eq!(resumed_step(&stderr), Some(last_step), "{stderr}");
+        }
+        last_step = step;
+    }
+    let last = ok(&resume);
+    let stderr = String::from_utf8_lossy(&last.stderr);
+    assert_eq!(resumed_step(&stderr), Some(last_step), "{stderr}");
+    let (a, b) = (files(&whole), files(&stopped));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        if name != "summary.json" {
+            assert!(bytes == &b[name], "{name} differs");
+        }
+    }
+    assert_eq!(
+        summary_without_timing(&stopped),
+        summary_without_timing(&whole)
+    );
+}
