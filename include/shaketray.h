@@ -787,7 +787,8 @@ shaketray_status shaketray_state_hash(struct shaketray_system *sys, uint64_t *ou
  * format (`kernel/src/snapshot.rs`; 176 + 49 n bytes in 2D, 176 + 25 n in 1D, with a
  * checksum), readable by the Rust kernel too. `size`, if not NULL, receives the bytes
  * needed (also when `buf` is too small); query it with `buf` NULL and `len` 0. The 1D
- * meter's running sums are not part of a snapshot (see `shaketray_snapshot_restore`).
+ * meter's running sums are not part of a snapshot: save them with
+ * `shaketray_meter_write`.
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_NOT_READY` (no state to write) or
@@ -809,7 +810,8 @@ shaketray_status shaketray_snapshot_write(struct shaketray_system *sys,
  * (hundreds of particles piled on one point: no state a run reaches); the system is then
  * left empty (not ready). The 1D meter restarts empty at the
  * restored step, so its averages equal an uninterrupted run's only when the snapshot was
- * taken no later than the window's start tau (the usual case: checkpoint the transient).
+ * taken no later than the window's start tau; for a later snapshot, restore the meter
+ * saved with it (`shaketray_meter_restore`) next.
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_SNAPSHOT_TRUNCATED`,
@@ -819,6 +821,45 @@ shaketray_status shaketray_snapshot_write(struct shaketray_system *sys,
 shaketray_status shaketray_snapshot_restore(struct shaketray_system *sys,
                                             const uint8_t *buf,
                                             size_t len);
+
+/**
+ * Write the 1D meter's running sums (the saved-state format of the kernel's
+ * `AgglutinationMeter`, `kernel/src/meter.rs`: 68 + 8 N_L bytes once the window has
+ * started, 68 before, with a checksum) into `buf` (`len` bytes). With a snapshot written
+ * at the same step, it lets a run stopped inside the window [tau, T] continue
+ * bit-exactly: restore the snapshot, then the meter (`shaketray_meter_restore`). `size`,
+ * if not NULL, receives the bytes needed (also when `buf` is too small); query it with
+ * `buf` NULL and `len` 0.
+ *
+ * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+ * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION` (a 2D system),
+ * `SHAKETRAY_STATUS_NOT_READY` (no state), `SHAKETRAY_STATUS_NO_VALUE` (fewer than 2 L
+ * particles: no meter runs), `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` (more L particles than
+ * the meter holds) or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL`.
+ */
+shaketray_status shaketray_meter_write(struct shaketray_system *sys,
+                                       uint8_t *buf,
+                                       size_t len,
+                                       size_t *size);
+
+/**
+ * Replace the 1D meter's running sums by the saved state in `buf` (`len` bytes, exactly
+ * what `shaketray_meter_write` wrote). It must continue the system as it stands: same
+ * window (tau, T and dt), saved at the system's step (the step of the snapshot just
+ * restored), and following as many L particles. Everything is checked before anything is
+ * changed: a refused state leaves the meter as it was.
+ *
+ * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+ * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
+ * `SHAKETRAY_STATUS_NOT_READY`, `SHAKETRAY_STATUS_NO_VALUE`,
+ * `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` (as for `shaketray_meter_write`),
+ * `SHAKETRAY_STATUS_SNAPSHOT_TRUNCATED`, `SHAKETRAY_STATUS_SNAPSHOT_CORRUPT` (damaged
+ * bytes) or `SHAKETRAY_STATUS_SNAPSHOT_INCOMPATIBLE` (another format version, another
+ * window, saved at another step, or for another number of L particles).
+ */
+shaketray_status shaketray_meter_restore(struct shaketray_system *sys,
+                                         const uint8_t *buf,
+                                         size_t len);
 
 #ifdef __cplusplus
 }  // extern "C"

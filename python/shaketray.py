@@ -218,6 +218,8 @@ def _load():
         "shaketray_state_hash": (S, [sys_p, P(c_uint64)]),
         "shaketray_snapshot_write": (S, [sys_p, P(c_uint8), c_size_t, P(c_size_t)]),
         "shaketray_snapshot_restore": (S, [sys_p, P(c_uint8), c_size_t]),
+        "shaketray_meter_write": (S, [sys_p, P(c_uint8), c_size_t, P(c_size_t)]),
+        "shaketray_meter_restore": (S, [sys_p, P(c_uint8), c_size_t]),
     }
     for name, (restype, argtypes) in signatures.items():
         fn = getattr(lib, name)
@@ -537,6 +539,18 @@ class Simulation:
         """Replace the state by a snapshot; a refused one changes nothing."""
         buf = np.frombuffer(bytes(data), dtype=np.uint8)
         self._call(_lib.shaketray_snapshot_restore, buf.ctypes.data_as(POINTER(c_uint8)), buf.size)
+
+    def meter_state(self):
+        """The 1D meter's running sums as bytes: saved with a snapshot of the same step,
+        they let a run stopped inside the window [tau, T] continue bit-exactly (restore
+        the snapshot, then restore_meter())."""
+        return self._copy(_lib.shaketray_meter_write, np.uint8, c_uint8).tobytes()
+
+    def restore_meter(self, data):
+        """Replace the 1D meter's running sums by saved ones that continue this state
+        (same window, saved at this step); a refused state changes nothing."""
+        buf = np.frombuffer(bytes(data), dtype=np.uint8)
+        self._call(_lib.shaketray_meter_restore, buf.ctypes.data_as(POINTER(c_uint8)), buf.size)
 
     def __repr__(self):
         if self._handle is None:

@@ -96,6 +96,12 @@ class System {
     void restore(const std::vector<uint8_t> &snap) {
         check(shaketray_snapshot_restore(handle_, snap.data(), snap.size()), handle_);
     }
+    // The 1D meter's running sums; with a snapshot of the same step, restore the snapshot
+    // and then the meter to continue a run stopped inside the window bit-exactly.
+    std::vector<uint8_t> meter_state() { return copy<uint8_t>(shaketray_meter_write); }
+    void restore_meter(const std::vector<uint8_t> &state) {
+        check(shaketray_meter_restore(handle_, state.data(), state.size()), handle_);
+    }
 
     shaketray_system *handle() { return handle_; }
 

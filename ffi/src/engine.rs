@@ -280,6 +280,11 @@ pub(crate) trait Engine {
     fn snapshot_size(&self) -> usize;
     fn write_snapshot(&self, buf: &mut [u8]) -> Result<usize, Error>;
     fn restore_snapshot(&mut self, buf: &[u8]) -> Result<(), Error>;
+    /// Bytes of the running 1D meter's saved state (0 when no meter runs).
+    fn meter_size(&self) -> usize;
+    fn write_meter(&self, buf: &mut [u8]) -> Result<usize, Error>;
+    /// Replace the running meter by a saved one that continues this state.
+    fn restore_meter(&mut self, buf: &[u8]) -> Result<(), Failure>;
 }
 
 impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>>
@@ -447,6 +452,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
         let cfg = self.head.config;
         self.meter.start(&self.sys, &cfg)
     }
+
+    fn meter_size(&self) -> usize {
+        self.meter.saved_size()
+    }
+    fn write_meter(&self, buf: &mut [u8]) -> Result<usize, Error> {
+        self.meter.save(buf)
+    }
+    fn restore_meter(&mut self, buf: &[u8]) -> Result<(), Failure> {
+        self.meter.restore(&self.sys, buf)
+    }
 }
 
 /// The per-dimension observer sampled after every step.
@@ -464,6 +479,15 @@ pub(crate) trait Meter<const D: usize> {
         sys: &System<D, N, G, P>,
     ) -> Result<(), Error>;
     fn reading(&self) -> Reading;
+    /// Bytes of the saved state (0 when no meter runs).
+    fn saved_size(&self) -> usize;
+    fn save(&self, buf: &mut [u8]) -> Result<usize, Error>;
+    /// Take over the saved state in `buf` if it continues `sys`; otherwise change nothing.
+    fn restore<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        sys: &System<D, N, G, P>,
+        buf: &[u8],
+    ) -> Result<(), Failure>;
 }
 
 /// 2D: no meter.
@@ -491,6 +515,19 @@ impl Meter<2> for NoMeter {
     }
     fn reading(&self) -> Reading {
         Reading::NotLine
+    }
+    fn saved_size(&self) -> usize {
+        0
+    }
+    fn save(&self, _: &mut [u8]) -> Result<usize, Error> {
+        Err(Error::WrongDimension { needs: 1, have: 2 })
+    }
+    fn restore<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        _: &System<2, N, G, P>,
+        _: &[u8],
+    ) -> Result<(), Failure> {
+        Err(Error::WrongDimension { needs: 1, have: 2 }.into())
     }
 }
 
@@ -558,5 +595,41 @@ impl Meter<1> for LineMeter {
                 msd: m.msd(),
             },
         }
+    }
+
+    fn saved_size(&self) -> usize {
+        match self {
+            LineMeter::On(m) => m.encoded_size(),
+            _ => 0,
+        }
+    }
+
+    fn save(&self, buf: &mut [u8]) -> Result<usize, Error> {
+        match self {
+            LineMeter::On(m) => m.encode(buf),
+            _ => Err(Error::NotReady),
+        }
+    }
+
+    fn restore<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        sys: &System<1, N, G, P>,
+        buf: &[u8],
+    ) -> Result<(), Failure> {
+        let LineMeter::On(now) = self else {
+            return Err(Error::NotReady.into());
+        };
+        let saved = AgglutinationMeter::<METER_CAPACITY>::decode(buf)?;
+        if saved.window_steps() != now.window_steps() {
+            let ((a, b), (c, d)) = (saved.window_steps(), now.window_steps());
+            return Err(fail!(
+                SnapshotIncompatible,
+                "the saved meter's window is steps {a}..={b}, this system's {c}..={d} \
+                 (another tau, T or dt)"
+            ));
+        }
+        saved.check_continues(sys)?;
+        *now = saved;
+        Ok(())
     }
 }

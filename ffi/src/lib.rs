@@ -664,12 +664,8 @@ unsafe fn set_explicit(
     })?)
 }
 
-fn meter_value(
-    e: &dyn Engine,
-    what: &str,
-    pick: impl Fn(Option<f64>, Option<f64>) -> Option<f64>,
-) -> Result<f64, Failure> {
-    let cfg = &e.head().config;
+/// The running 1D meter's (mean spacing, MSD), or why no meter runs, said of `what`.
+fn running_meter(e: &dyn Engine, what: &str) -> Result<(Option<f64>, Option<f64>), Failure> {
     match e.reading() {
         Reading::NotLine => Err(fail!(
             WrongDimension,
@@ -687,17 +683,27 @@ fn meter_value(
         )),
         Reading::Meter {
             mean_spacing, msd, ..
-        } => pick(mean_spacing, msd).ok_or_else(|| {
-            fail!(
-                NoValue,
-                "{what}: no sample yet; the averaging window [tau, T] = [{}, {}] s has not \
-                 started (t = {} s)",
-                cfg.meter_start,
-                cfg.meter_end,
-                e.time()
-            )
-        }),
+        } => Ok((mean_spacing, msd)),
     }
+}
+
+fn meter_value(
+    e: &dyn Engine,
+    what: &str,
+    pick: impl Fn(Option<f64>, Option<f64>) -> Option<f64>,
+) -> Result<f64, Failure> {
+    let cfg = &e.head().config;
+    let (mean_spacing, msd) = running_meter(e, what)?;
+    pick(mean_spacing, msd).ok_or_else(|| {
+        fail!(
+            NoValue,
+            "{what}: no sample yet; the averaging window [tau, T] = [{}, {}] s has not \
+             started (t = {} s)",
+            cfg.meter_start,
+            cfg.meter_end,
+            e.time()
+        )
+    })
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1537,7 +1543,8 @@ pub unsafe extern "C" fn shaketray_state_hash(
 /// format (`kernel/src/snapshot.rs`; 176 + 49 n bytes in 2D, 176 + 25 n in 1D, with a
 /// checksum), readable by the Rust kernel too. `size`, if not NULL, receives the bytes
 /// needed (also when `buf` is too small); query it with `buf` NULL and `len` 0. The 1D
-/// meter's running sums are not part of a snapshot (see `shaketray_snapshot_restore`).
+/// meter's running sums are not part of a snapshot: save them with
+/// `shaketray_meter_write`.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_NOT_READY` (no state to write) or
@@ -1576,7 +1583,8 @@ pub unsafe extern "C" fn shaketray_snapshot_write(
 /// (hundreds of particles piled on one point: no state a run reaches); the system is then
 /// left empty (not ready). The 1D meter restarts empty at the
 /// restored step, so its averages equal an uninterrupted run's only when the snapshot was
-/// taken no later than the window's start tau (the usual case: checkpoint the transient).
+/// taken no later than the window's start tau; for a later snapshot, restore the meter
+/// saved with it (`shaketray_meter_restore`) next.
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_SNAPSHOT_TRUNCATED`,
@@ -1591,6 +1599,66 @@ pub unsafe extern "C" fn shaketray_snapshot_restore(
     run_on(sys, |e| {
         let bytes = input_slice(buf, len, "buf")?;
         Ok(e.restore_snapshot(bytes)?)
+    })
+}
+
+/// Write the 1D meter's running sums (the saved-state format of the kernel's
+/// `AgglutinationMeter`, `kernel/src/meter.rs`: 68 + 8 N_L bytes once the window has
+/// started, 68 before, with a checksum) into `buf` (`len` bytes). With a snapshot written
+/// at the same step, it lets a run stopped inside the window [tau, T] continue
+/// bit-exactly: restore the snapshot, then the meter (`shaketray_meter_restore`). `size`,
+/// if not NULL, receives the bytes needed (also when `buf` is too small); query it with
+/// `buf` NULL and `len` 0.
+///
+/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+/// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION` (a 2D system),
+/// `SHAKETRAY_STATUS_NOT_READY` (no state), `SHAKETRAY_STATUS_NO_VALUE` (fewer than 2 L
+/// particles: no meter runs), `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` (more L particles than
+/// the meter holds) or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL`.
+#[no_mangle]
+pub unsafe extern "C" fn shaketray_meter_write(
+    sys: *mut shaketray_system,
+    buf: *mut u8,
+    len: usize,
+    size: *mut usize,
+) -> shaketray_status {
+    run_on(sys, |e| {
+        running_meter(e, "the meter's saved state")?;
+        let needed = e.meter_size();
+        put_opt(size, "size", needed)?;
+        if let Some(buf) = out_buffer(buf, len, needed, "buf")? {
+            // The caller's bytes may be uninitialised: zero them before lending them out.
+            core::ptr::write_bytes(buf, 0, needed);
+            let slice = core::slice::from_raw_parts_mut(buf, needed);
+            e.write_meter(slice)?;
+        }
+        Ok(())
+    })
+}
+
+/// Replace the 1D meter's running sums by the saved state in `buf` (`len` bytes, exactly
+/// what `shaketray_meter_write` wrote). It must continue the system as it stands: same
+/// window (tau, T and dt), saved at the system's step (the step of the snapshot just
+/// restored), and following as many L particles. Everything is checked before anything is
+/// changed: a refused state leaves the meter as it was.
+///
+/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+/// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
+/// `SHAKETRAY_STATUS_NOT_READY`, `SHAKETRAY_STATUS_NO_VALUE`,
+/// `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` (as for `shaketray_meter_write`),
+/// `SHAKETRAY_STATUS_SNAPSHOT_TRUNCATED`, `SHAKETRAY_STATUS_SNAPSHOT_CORRUPT` (damaged
+/// bytes) or `SHAKETRAY_STATUS_SNAPSHOT_INCOMPATIBLE` (another format version, another
+/// window, saved at another step, or for another number of L particles).
+#[no_mangle]
+pub unsafe extern "C" fn shaketray_meter_restore(
+    sys: *mut shaketray_system,
+    buf: *const u8,
+    len: usize,
+) -> shaketray_status {
+    run_on(sys, |e| {
+        running_meter(e, "restoring the meter")?;
+        let bytes = input_slice(buf, len, "buf")?;
+        e.restore_meter(bytes)
     })
 }
 

@@ -124,7 +124,8 @@ pub(crate) fn status_of(e: &Error) -> Status {
             SnapshotError::Version { .. }
             | SnapshotError::Dimension { .. }
             | SnapshotError::Capacity { .. }
-            | SnapshotError::Population { .. } => Status::SnapshotIncompatible,
+            | SnapshotError::Population { .. }
+            | SnapshotError::Samples { .. } => Status::SnapshotIncompatible,
         },
     }
 }

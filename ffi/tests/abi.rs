@@ -115,6 +115,28 @@ impl Sys {
     fn restore(&self, buf: &[u8]) -> St {
         unsafe { shaketray_snapshot_restore(self.0, buf.as_ptr(), buf.len()) }
     }
+    fn meter_state(&self) -> Vec<u8> {
+        let mut size = 0;
+        let s = unsafe { shaketray_meter_write(self.0, null_mut(), 0, &mut size) };
+        assert_eq!(s, St::Ok, "{}", message(self.0));
+        let mut buf = vec![0xa5; size];
+        let s = unsafe { shaketray_meter_write(self.0, buf.as_mut_ptr(), size, null_mut()) };
+        assert_eq!(s, St::Ok, "{}", message(self.0));
+        buf
+    }
+    fn restore_meter(&self, buf: &[u8]) -> St {
+        unsafe { shaketray_meter_restore(self.0, buf.as_ptr(), buf.len()) }
+    }
+    /// (samples, x_ave^L bits, MSD bits) of the 1D meter.
+    fn meter_bits(&self) -> (u64, u64, u64) {
+        let (mut n, mut mean, mut msd) = (0, 0.0, 0.0);
+        unsafe {
+            assert_eq!(shaketray_meter_samples(self.0, &mut n), St::Ok);
+            assert_eq!(shaketray_mean_large_spacing(self.0, &mut mean), St::Ok);
+            assert_eq!(shaketray_msd(self.0, &mut msd), St::Ok);
+        }
+        (n, mean.to_bits(), msd.to_bits())
+    }
 }
 
 type Paper2D = System<2, 8192, 8192, 65536>;
@@ -673,6 +695,94 @@ fn the_1d_meter_matches_the_kernels_and_restarts_on_restore() {
         assert_eq!(shaketray_mean_large_spacing(lone.0, &mut x), St::NoValue);
         assert_eq!(shaketray_large_spacing(lone.0, &mut x), St::NoValue);
     }
+}
+
+#[test]
+fn a_1d_run_stopped_inside_the_window_continues_bit_exactly_with_its_meter() {
+    // Window [0.02, 0.05] s: steps 200..=500. Stop at step 350, save the snapshot and the
+    // meter, restore both into a fresh handle and go on to step 600.
+    let mut p = defaults(1);
+    p.meter_start = 0.02;
+    p.meter_end = 0.05;
+    let whole = Sys::block(&p, 8, 16);
+    whole.step(600);
+    let first = Sys::block(&p, 8, 16);
+    first.step(350);
+    let (snap, meter) = (first.snapshot(), first.meter_state());
+    assert_eq!(
+        meter.len(),
+        68 + 8 * 8,
+        "68 bytes and one offset per L particle"
+    );
+    let at_351 = {
+        first.step(1);
+        first.meter_state()
+    };
+    let second = Sys::block(&p, 8, 16);
+    assert_eq!(second.restore(&snap), St::Ok);
+    assert_eq!(
+        second.meter_bits().0,
+        1,
+        "the snapshot alone restarts the meter"
+    );
+    let restarted = second.meter_bits();
+
+    // Refused, and the meter left as it was: saved at another step, damaged, cut short.
+    let mut flipped = meter.clone();
+    flipped[40] ^= 1;
+    let refusals = [
+        (
+            &at_351[..],
+            St::SnapshotIncompatible,
+            "saved at another step",
+        ),
+        (&flipped[..], St::SnapshotCorrupt, "checksum"),
+        (
+            &meter[..meter.len() - 1],
+            St::SnapshotTruncated,
+            "truncated",
+        ),
+    ];
+    for (bytes, want, says) in refusals {
+        assert_eq!(second.restore_meter(bytes), want, "{says}");
+        assert!(message(second.0).contains(says), "{}", message(second.0));
+        assert_eq!(second.meter_bits(), restarted, "{says}: the meter changed");
+    }
+
+    assert_eq!(
+        second.restore_meter(&meter),
+        St::Ok,
+        "{}",
+        message(second.0)
+    );
+    second.step(250);
+    assert_eq!(second.hash(), whole.hash());
+    assert_eq!(second.meter_bits(), whole.meter_bits());
+    assert_eq!(second.meter_bits().0, 301);
+
+    // Another window, a 2D system, a system with no state, too few L particles.
+    let mut q = p;
+    q.meter_start = 0.01;
+    let other = Sys::block(&q, 8, 16);
+    other.step(350);
+    assert_eq!(other.restore(&snap), St::Ok);
+    assert_eq!(other.restore_meter(&meter), St::SnapshotIncompatible);
+    assert!(message(other.0).contains("window"), "{}", message(other.0));
+    let flat = Sys::area_fractions(&defaults(2), 0.05, 0.05, 1);
+    assert_eq!(flat.restore_meter(&meter), St::WrongDimension);
+    let mut size = 0;
+    unsafe {
+        assert_eq!(
+            shaketray_meter_write(flat.0, null_mut(), 0, &mut size),
+            St::WrongDimension
+        );
+        let mut empty = null_mut();
+        assert_eq!(shaketray_new(&p, 10, &mut empty), St::Ok);
+        let empty = Sys(empty);
+        assert_eq!(empty.restore_meter(&meter), St::NotReady);
+    }
+    let lone = Sys::block(&p, 1, 16);
+    assert_eq!(lone.restore_meter(&meter), St::NoValue);
 }
 
 #[test]

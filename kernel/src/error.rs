@@ -156,6 +156,13 @@ pub enum SnapshotError {
     /// A restored 1D meter follows another number of L particles than the system it
     /// samples.
     Population { found: u64, expected: u64 },
+    /// A restored 1D meter has taken another number of samples than a meter that
+    /// continues the system's step (it was saved at another step, or for another window).
+    Samples {
+        found: u64,
+        expected: u64,
+        step: u64,
+    },
 }
 
 impl fmt::Display for SnapshotError {
@@ -184,6 +191,15 @@ impl fmt::Display for SnapshotError {
             SnapshotError::Population { found, expected } => write!(
                 f,
                 "the restored 1D meter follows {found} large particles, the system has {expected}"
+            ),
+            SnapshotError::Samples {
+                found,
+                expected,
+                step,
+            } => write!(
+                f,
+                "the restored 1D meter holds {found} samples, a meter that continues step \
+                 {step} holds {expected} (it was saved at another step)"
             ),
         }
     }

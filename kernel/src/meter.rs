@@ -30,7 +30,9 @@
 //! that ends before it starts, more samples than the window has steps, non-finite sums or
 //! offsets, a reference without samples or samples without one). A meter that follows
 //! another number of L particles than the system it samples answers
-//! [`SnapshotError::Population`] from [`AgglutinationMeter::sample`].
+//! [`SnapshotError::Population`] from [`AgglutinationMeter::sample`];
+//! [`AgglutinationMeter::check_continues`] finds that, and a meter saved at another step
+//! than the system's, before any sample.
 
 use crate::error::{Error, Field, SnapshotError};
 use crate::params::Species;
@@ -159,6 +161,49 @@ impl<const L: usize> AgglutinationMeter<L> {
     /// The MSD defined above, cm^2 (None before any sample).
     pub fn msd(&self) -> Option<f64> {
         (self.samples > 0).then(|| self.msd_sum / self.samples as f64)
+    }
+
+    /// The window in steps: (round(tau / dt), round(T / dt)), both sampled.
+    pub fn window_steps(&self) -> (u64, u64) {
+        (self.start_step, self.end_step)
+    }
+
+    /// Check that this meter (a decoded one, say) continues `sys` as it stands: it has
+    /// taken one sample for each step of its window up to the system's step, and, once
+    /// sampling, follows as many L particles as the system holds. Otherwise
+    /// [`SnapshotError::Samples`] or [`SnapshotError::Population`]: the meter was saved
+    /// with another state, and sampling on would mix two runs.
+    pub fn check_continues<const N: usize, const G: usize, const P: usize>(
+        &self,
+        sys: &System<1, N, G, P>,
+    ) -> Result<(), Error> {
+        let step = sys.step_count();
+        let expected = if step < self.start_step {
+            0
+        } else {
+            step.min(self.end_step) - self.start_step + 1
+        };
+        if self.samples != expected {
+            return Err(SnapshotError::Samples {
+                found: self.samples,
+                expected,
+                step,
+            }
+            .into());
+        }
+        let large = sys
+            .species_codes()
+            .iter()
+            .filter(|&&s| s == Species::Large as u8)
+            .count();
+        if self.samples > 0 && self.reference.len() != large {
+            return Err(SnapshotError::Population {
+                found: self.reference.len() as u64,
+                expected: large as u64,
+            }
+            .into());
+        }
+        Ok(())
     }
 
     /// Bytes of a saved meter whose reference holds `reference` L particles.
@@ -450,5 +495,44 @@ mod tests {
             }))
         );
         assert_eq!(other, m, "a refused sample changes nothing");
+    }
+
+    #[test]
+    fn a_meter_continues_only_the_state_it_was_saved_with() {
+        // Window 100..=300. Before it, inside it and after it, a meter continues exactly
+        // the system at its own step.
+        let mut sys = line(4, 0);
+        let mut m = meter();
+        for to in [50, 180, 400] {
+            run(&mut sys, &mut m, to);
+            assert_eq!(m.check_continues(&sys), Ok(()), "step {to}");
+        }
+        assert_eq!(m.window_steps(), (100, 300));
+        // Inside the window: one step either way is another number of samples.
+        let mut m = meter();
+        let mut sys = line(4, 0);
+        run(&mut sys, &mut m, 180);
+        for (step, expected) in [(179, 80), (181, 82)] {
+            assert_eq!(
+                m.check_continues(&line(4, step)),
+                Err(Error::Snapshot(SnapshotError::Samples {
+                    found: 81,
+                    expected,
+                    step
+                }))
+            );
+        }
+        // Another number of L particles at the same step.
+        assert_eq!(
+            m.check_continues(&line(5, 180)),
+            Err(Error::Snapshot(SnapshotError::Population {
+                found: 4,
+                expected: 5
+            }))
+        );
+        // Before the window nothing is held, so any population continues.
+        let early = meter();
+        assert_eq!(early.check_continues(&line(5, 60)), Ok(()));
+        assert!(early.check_continues(&line(5, 100)).is_err());
     }
 }

@@ -145,6 +145,31 @@ def test_the_1d_meter():
     assert e.value.status == STATUS["WRONG_DIMENSION"]
 
 
+def test_a_1d_run_stopped_inside_the_window_continues_with_its_meter():
+    p = default_params(1, meter_start=0.002, meter_end=0.005)  # steps 20..=50
+    whole = Simulation(p, block=(8, 16))
+    whole.step(100)
+    part = Simulation(p, block=(8, 16))
+    part.step(35)
+    snap, meter = part.snapshot(), part.meter_state()
+    part.step(1)
+    late = part.meter_state()
+
+    resumed = Simulation.from_snapshot(snap, params=p)
+    restarted = resumed.meter_samples
+    with pytest.raises(ShaketrayError) as e:
+        resumed.restore_meter(late)
+    assert e.value.status == STATUS["SNAPSHOT_INCOMPATIBLE"]
+    assert "another step" in e.value.detail
+    assert resumed.meter_samples == restarted
+    resumed.restore_meter(meter)
+    resumed.step(65)
+    assert resumed.state_hash == whole.state_hash
+    assert resumed.meter_samples == whole.meter_samples == 31
+    assert resumed.mean_large_spacing() == whole.mean_large_spacing()
+    assert resumed.msd() == whole.msd()
+
+
 def test_explicit_states():
     species = [0, 1, 1]
     pos = [[1.0, 1.0], [5.0, 5.0], [-3.0, 41.5]]

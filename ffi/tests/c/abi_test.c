@@ -170,6 +170,8 @@ static void test_null_pointers(void) {
     EXPECT(shaketray_copy_species(sys, NULL, 4, NULL), SHAKETRAY_STATUS_NULL_POINTER);
     EXPECT(shaketray_snapshot_write(sys, NULL, 4, NULL), SHAKETRAY_STATUS_NULL_POINTER);
     EXPECT(shaketray_snapshot_restore(sys, NULL, 4), SHAKETRAY_STATUS_NULL_POINTER);
+    EXPECT(shaketray_meter_write(NULL, NULL, 0, &n), SHAKETRAY_STATUS_NULL_POINTER);
+    EXPECT(shaketray_meter_restore(NULL, NULL, 0), SHAKETRAY_STATUS_NULL_POINTER);
     EXPECT(shaketray_set_explicit(sys, 2, codes, NULL, pos, 0), SHAKETRAY_STATUS_NULL_POINTER);
     EXPECT(shaketray_last_error(sys, NULL, 4, NULL), SHAKETRAY_STATUS_NULL_POINTER);
     OK(shaketray_free(NULL));
@@ -430,6 +432,44 @@ static void test_line_meter(void) {
     OK(shaketray_mean_large_spacing(line, &mean));
     OK(shaketray_msd(line, &msd));
     CHECK(mean > 0.9 && mean < 1.1 && msd >= 0.0);
+
+    /* Stopped inside the window at step 35: the snapshot and the meter's saved state,
+     * restored into a fresh handle, continue to the same bits. */
+    {
+        shaketray_system *part = NULL, *resumed = NULL;
+        uint8_t *snap, *meter, *late;
+        size_t snap_size = 0, meter_size = 0, late_size = 0;
+        double mean2 = 0.0, msd2 = -1.0;
+        OK(shaketray_new_block(&p, 8, 16, &part));
+        OK(shaketray_step(part, 35));
+        snap = snapshot_of(part, &snap_size);
+        OK(shaketray_meter_write(part, NULL, 0, &meter_size));
+        CHECK(meter_size == 68 + 8 * 8);
+        meter = malloc(meter_size);
+        EXPECT(shaketray_meter_write(part, meter, meter_size - 1, NULL), SHAKETRAY_STATUS_BUFFER_TOO_SMALL);
+        OK(shaketray_meter_write(part, meter, meter_size, NULL));
+        OK(shaketray_step(part, 1));
+        OK(shaketray_meter_write(part, NULL, 0, &late_size));
+        late = malloc(late_size);
+        OK(shaketray_meter_write(part, late, late_size, NULL));
+        OK(shaketray_free(part));
+
+        OK(shaketray_new(&p, 24, &resumed));
+        OK(shaketray_snapshot_restore(resumed, snap, snap_size));
+        EXPECT(shaketray_meter_restore(resumed, late, late_size), SHAKETRAY_STATUS_SNAPSHOT_INCOMPATIBLE);
+        CHECK(contains(message(resumed), "another step"));
+        EXPECT(shaketray_meter_restore(resumed, meter, meter_size - 1), SHAKETRAY_STATUS_SNAPSHOT_TRUNCATED);
+        OK(shaketray_meter_restore(resumed, meter, meter_size));
+        OK(shaketray_step(resumed, 65));
+        OK(shaketray_mean_large_spacing(resumed, &mean2));
+        OK(shaketray_msd(resumed, &msd2));
+        CHECK(memcmp(&mean, &mean2, sizeof mean) == 0);
+        CHECK(memcmp(&msd, &msd2, sizeof msd) == 0);
+        OK(shaketray_free(resumed));
+        free(snap);
+        free(meter);
+        free(late);
+    }
     OK(shaketray_free(line));
 
     p.meter_end = 0.0001;
