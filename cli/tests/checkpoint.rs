@@ -102,6 +102,41 @@ fn summary_without_timing(dir: &Path) -> Value {
     s
 }
 
+/// `other` holds the files of `whole`, byte for byte, and the same summary but for
+/// timings and list counters; `context` goes into every failure.
+fn assert_same_outputs(whole: &Path, other: &Path, context: &str) {
+    let (a, b) = (files(whole), files(other));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "{context}"
+    );
+    for (name, bytes) in &a {
+        if name != "summary.json" {
+            assert!(bytes == &b[name], "{name} differs; {context}");
+        }
+    }
+    assert_eq!(
+        summary_without_timing(other),
+        summary_without_timing(whole),
+        "{context}"
+    );
+}
+
+/// A small 2D run: 25,000 steps, Phi every 500, Phi_av over every sample (T is shorter
+/// than the default 10 s), snapshots at 0, 0.6, 1.2 and T.
+const SMALL_2D: [&str; 9] = [
+    "run",
+    "--w",
+    "8",
+    "--cells",
+    "8",
+    "--t-end",
+    "2.5",
+    "--snapshots",
+    "0,0.6,1.2,2.5",
+];
+
 /// A seed for the kill delays: from the environment to repeat a run, else the clock.
 fn kill_seed() -> u64 {
     std::env::var("SHAKETRAY_KILL_SEED")
@@ -128,6 +163,16 @@ impl Rng {
     }
 }
 
+/// Start `args` with stdout dropped and stderr into `log`.
+fn spawn_logged(args: &[String], log: &Path) -> std::process::Child {
+    Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(fs::File::create(log).unwrap())
+        .spawn()
+        .unwrap()
+}
+
 /// Start `args` with stderr into `log`; once `ready()` holds, wait `delay` more and SIGKILL
 /// it, unless it ends first. Whether it was killed, and its stderr.
 fn kill_after(
@@ -136,12 +181,7 @@ fn kill_after(
     ready: impl Fn() -> bool,
     delay: Duration,
 ) -> (bool, String) {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(fs::File::create(log).unwrap())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_logged(args, log);
     let start = Instant::now();
     let mut since: Option<Instant> = None;
     let killed = loop {
@@ -238,43 +278,13 @@ fn killed_and_resumed_equals_whole(name: &str, base: &[&str], checkpoint_steps: 
             .any(|e| e.file_name().to_string_lossy().starts_with(".checkpoint")),
         "temporary checkpoints are cleaned up"
     );
-    let (a, b) = (files(&whole), files(&killed));
-    assert_eq!(
-        a.keys().collect::<Vec<_>>(),
-        b.keys().collect::<Vec<_>>(),
-        "seed {seed}"
-    );
-    for (name, bytes) in &a {
-        if name != "summary.json" {
-            assert!(bytes == &b[name], "{name} differs; seed {seed}");
-        }
-    }
-    assert_eq!(
-        summary_without_timing(&killed),
-        summary_without_timing(&whole),
-        "seed {seed}"
-    );
+    assert_same_outputs(&whole, &killed, &format!("seed {seed}"));
 }
 
 #[test]
 fn a_killed_2d_run_resumes_to_the_uninterrupted_result() {
-    // 25,000 steps, Phi every 500 (so a checkpoint at every sample), Phi_av over every
-    // sample (T is shorter than the default 10 s), snapshots at 0, 0.6, 1.2 and T.
-    killed_and_resumed_equals_whole(
-        "2d",
-        &[
-            "run",
-            "--w",
-            "8",
-            "--cells",
-            "8",
-            "--t-end",
-            "2.5",
-            "--snapshots",
-            "0,0.6,1.2,2.5",
-        ],
-        "500",
-    );
+    // A checkpoint at every sample (every 500 steps).
+    killed_and_resumed_equals_whole("2d", &SMALL_2D, "500");
 }
 
 #[test]
@@ -391,12 +401,7 @@ fn send(child: &std::process::Child, name: &str) {
 /// Start `args` with stderr into `log`, wait until the log shows `lines` progress lines
 /// (the run is under way), send the signal `name`, and return the exit code and the log.
 fn signal_when(args: &[String], log: &Path, lines: usize, name: &str) -> (Option<i32>, String) {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(fs::File::create(log).unwrap())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_logged(args, log);
     let start = Instant::now();
     while fs::read_to_string(log).unwrap().matches(" elapsed").count() < lines {
         assert!(
@@ -418,17 +423,7 @@ fn a_signalled_run_saves_a_checkpoint_stops_and_resumes_to_the_uninterrupted_res
     // limit) stops the run at its next sample with a checkpoint and exit 143; SIGINT
     // (Ctrl-C) stops the resumed run the same way with 130; a last --resume ends with the
     // files of the run that was never stopped, byte for byte.
-    let base = [
-        "run",
-        "--w",
-        "8",
-        "--cells",
-        "8",
-        "--t-end",
-        "2.5",
-        "--snapshots",
-        "0,0.6,1.2,2.5",
-    ];
+    let base = SMALL_2D;
     let dir = scratch("signal");
     let whole = dir.join("whole");
     ok(&args_with(&base, &whole, &["--quiet"]));
@@ -466,15 +461,5 @@ fn a_signalled_run_saves_a_checkpoint_stops_and_resumes_to_the_uninterrupted_res
     let last = ok(&resume);
     let stderr = String::from_utf8_lossy(&last.stderr);
     assert_eq!(resumed_step(&stderr), Some(last_step), "{stderr}");
-    let (a, b) = (files(&whole), files(&stopped));
-    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
-    for (name, bytes) in &a {
-        if name != "summary.json" {
-            assert!(bytes == &b[name], "{name} differs");
-        }
-    }
-    assert_eq!(
-        summary_without_timing(&stopped),
-        summary_without_timing(&whole)
-    );
+    assert_same_outputs(&whole, &stopped, "stopped by signals");
 }

@@ -1557,20 +1557,39 @@ pub unsafe extern "C" fn shaketray_snapshot_write(
     size: *mut usize,
 ) -> shaketray_status {
     run_on(sys, |e| {
-        let needed = e.snapshot_size();
-        put_opt(size, "size", needed)?;
-        if let Some(buf) = out_buffer(buf, len, needed, "buf")? {
-            // Refuse before touching the caller's bytes: outputs are written on success only.
-            if !e.is_ready() {
-                return Err(Error::NotReady.into());
-            }
-            // The caller's bytes may be uninitialised: zero them before lending them out.
-            core::ptr::write_bytes(buf, 0, needed);
-            let slice = core::slice::from_raw_parts_mut(buf, needed);
-            e.write_snapshot(slice)?;
-        }
-        Ok(())
+        let ready = if e.is_ready() {
+            Ok(())
+        } else {
+            Err(Error::NotReady.into())
+        };
+        write_sized(buf, len, size, e.snapshot_size(), ready, |b| {
+            e.write_snapshot(b)
+        })
     })
+}
+
+/// The `*_write` calls' convention: `size`, if not NULL, receives `needed`; a `buf` that is
+/// not NULL must hold `needed` bytes and, unless `ready` refuses, receives what `write`
+/// writes. Nothing of the caller's bytes is touched on a refusal.
+///
+/// # Safety
+/// `buf` is NULL or valid for `len` writes; `size` is NULL or valid for one write.
+unsafe fn write_sized(
+    buf: *mut u8,
+    len: usize,
+    size: *mut usize,
+    needed: usize,
+    ready: Result<(), Failure>,
+    write: impl FnOnce(&mut [u8]) -> Result<usize, Error>,
+) -> Result<(), Failure> {
+    put_opt(size, "size", needed)?;
+    if let Some(buf) = out_buffer(buf, len, needed, "buf")? {
+        ready?;
+        // The caller's bytes may be uninitialised: zero them before lending them out.
+        core::ptr::write_bytes(buf, 0, needed);
+        write(core::slice::from_raw_parts_mut(buf, needed))?;
+    }
+    Ok(())
 }
 
 /// Replace the state by the snapshot in `buf` (`len` bytes, exactly a snapshot), written
@@ -1624,15 +1643,7 @@ pub unsafe extern "C" fn shaketray_meter_write(
 ) -> shaketray_status {
     run_on(sys, |e| {
         running_meter(e, "the meter's saved state")?;
-        let needed = e.meter_size();
-        put_opt(size, "size", needed)?;
-        if let Some(buf) = out_buffer(buf, len, needed, "buf")? {
-            // The caller's bytes may be uninitialised: zero them before lending them out.
-            core::ptr::write_bytes(buf, 0, needed);
-            let slice = core::slice::from_raw_parts_mut(buf, needed);
-            e.write_meter(slice)?;
-        }
-        Ok(())
+        write_sized(buf, len, size, e.meter_size(), Ok(()), |b| e.write_meter(b))
     })
 }
 
