@@ -321,11 +321,15 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
 
     fn set_state(&mut self, init: &Init<'_>) -> Result<(), Error> {
         let cfg = self.head.config;
-        // The handle's own settings, the same at every call: they change no result.
-        if cfg.skin > 0.0 {
+        // The handle's own settings, the same at every call: they change no result, and
+        // once set they are not set again (a new skin would drop the neighbour list of a
+        // state that a refused call keeps).
+        if cfg.skin > 0.0 && self.sys.neighbour_skin() != cfg.skin {
             self.sys.set_neighbour_skin(cfg.skin)?;
         }
-        self.sys.set_overlap_limit(cfg.overlap_limit)?;
+        if self.sys.overlap_limit() != cfg.overlap_limit {
+            self.sys.set_overlap_limit(cfg.overlap_limit)?;
+        }
         let placed = match *init {
             Init::Random { counts, seed } => self
                 .sys

@@ -440,6 +440,7 @@ fn a_refused_state_changes_nothing() {
     let mut p = defaults(1);
     p.meter_start = 0.0;
     p.meter_end = 1.0;
+    p.neighbour_skin = 0.3; // a skin of the handle's own, which it applies at each set
     let line = Sys::block(&p, 8, 16);
     let twin = Sys::block(&p, 8, 16);
     line.step(50);
@@ -491,6 +492,17 @@ fn a_refused_state_changes_nothing() {
         (after.0, after.1, after.2.to_bits()),
         (before.0, before.1, before.2.to_bits())
     );
+    // Not even the neighbour list was dropped: the same builds as the twin's.
+    let counters = |s: &Sys| {
+        let mut c = MaybeUninit::<shaketray_counters>::uninit();
+        assert_eq!(
+            unsafe { shaketray_get_counters(s.0, c.as_mut_ptr()) },
+            St::Ok
+        );
+        let c = unsafe { c.assume_init() };
+        (c.neighbour_builds, c.listed_pairs, c.placement_iterations)
+    };
+    assert_eq!(counters(&line), counters(&twin));
 
     // 2D: counts past the capacity and past the densest packing.
     let p2 = defaults(2);
