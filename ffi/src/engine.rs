@@ -555,11 +555,7 @@ impl Meter<1> for LineMeter {
         sys: &System<1, N, G, P>,
         cfg: &Config,
     ) -> Result<(), Error> {
-        let large = sys
-            .species_codes()
-            .iter()
-            .filter(|&&s| s == Species::Large as u8)
-            .count();
+        let large = sys.counts().large;
         *self = if large < 2 {
             LineMeter::TooFew(large)
         } else if large > METER_CAPACITY {

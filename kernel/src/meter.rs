@@ -191,11 +191,7 @@ impl<const L: usize> AgglutinationMeter<L> {
             }
             .into());
         }
-        let large = sys
-            .species_codes()
-            .iter()
-            .filter(|&&s| s == Species::Large as u8)
-            .count();
+        let large = sys.counts().large;
         if self.samples > 0 && self.reference.len() != large {
             return Err(SnapshotError::Population {
                 found: self.reference.len() as u64,

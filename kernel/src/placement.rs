@@ -100,7 +100,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             return Err(Error::TooDense { filled, limit });
         }
         // Everything is checked: from here on the system is overwritten.
-        self.configure(params, counts.total())?;
+        self.configure(params, counts.total());
         let d_min = libm::fmin(params.species[0].diameter, params.species[1].diameter);
         let mut rng = SplitMix64::new(seed);
         for i in 0..self.len {

@@ -207,9 +207,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             return Err(SnapshotError::Invalid.into());
         }
         r.at += n;
-        // Everything is checked: from here on the system is overwritten.
-        self.configure(&header.params, n)
-            .map_err(|_| SnapshotError::Invalid)?;
+        // Everything is checked (the header admitted the parameters and the count): from
+        // here on the system is overwritten.
+        self.configure(&header.params, n);
         self.skin = header.skin;
         self.clamp_skin();
         self.overlap_limit = header.overlap_limit;

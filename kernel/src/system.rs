@@ -169,11 +169,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         Ok(())
     }
 
-    /// Validate `params` (as [`admit`](Self::admit): a refusal changes nothing) and set up
-    /// everything derived from them (Eq. 1's gamma_ij once). Leaves the system holding
-    /// `len` particles still to be written, not ready.
-    pub(crate) fn configure(&mut self, params: &Params, len: usize) -> Result<(), Error> {
-        Self::admit(params, len)?;
+    /// Set up everything derived from `params` (Eq. 1's gamma_ij once), which the caller
+    /// has admitted ([`admit`](Self::admit), or the snapshot header's own checks). Leaves
+    /// the system holding `len` particles still to be written, not ready.
+    pub(crate) fn configure(&mut self, params: &Params, len: usize) {
+        debug_assert!(Self::admit(params, len).is_ok());
         self.ready = false;
         self.len = 0;
         self.params = *params;
@@ -221,7 +221,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         self.nbr.fallbacks = 0;
         self.nbr.invalidate();
         self.len = len;
-        Ok(())
     }
 
     /// Set each pair's deepest allowed overlap: `overlap_limit` times its contact distance.
@@ -276,7 +275,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             }
         }
         // Everything is checked: from here on the system is overwritten.
-        self.configure(params, n)?;
+        self.configure(params, n);
         for i in 0..n {
             for a in 0..D {
                 self.pos[i][a] = self.torus.coordinate(state.positions[i][a]);
@@ -324,7 +323,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             });
         }
         // Everything is checked: from here on the system is overwritten.
-        self.configure(params, counts.total())?;
+        self.configure(params, counts.total());
         for i in 0..counts.large {
             self.species[i] = Species::Large as u8;
             self.pos[i][0] = self.torus.coordinate(i as f64 * d_l);
