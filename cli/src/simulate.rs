@@ -411,7 +411,6 @@ impl Observation<2> for Phi {
 /// step (both only with two or more L particles).
 struct Line<const L: usize> {
     meter: AgglutinationMeter<L>,
-    window_start: u64,
     large: usize,
 }
 
@@ -448,10 +447,11 @@ impl<const L: usize> Observation<1> for Line<L> {
 
     fn next(&self, lp: &RunLoop, n: u64) -> u64 {
         // Inside the window the meter needs every step.
-        if n + 1 >= self.window_start {
+        let (window_start, _) = self.meter.window_steps();
+        if n + 1 >= window_start {
             n + 1
         } else {
-            lp.next_event(n).min(self.window_start)
+            lp.next_event(n).min(window_start)
         }
     }
 }
@@ -571,7 +571,6 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
     observer.start(run.from)?;
     let mut line = Line {
         meter,
-        window_start: (setup.tau / setup.dt).round() as u64,
         large: counts.large,
     };
     let n = drive(&mut *sys, &mut lp, &run, observer, None, start, &mut line)?;
