@@ -90,21 +90,24 @@ fn step_1d(c: &mut Criterion) {
 }
 
 fn order_parameter(c: &mut Criterion) {
+    const M: usize = 40;
+    const CELLS: usize = M * M;
     let mut sys = warmed(0.30, 0.25);
     let mut group = c.benchmark_group("order_parameter");
     group.throughput(Throughput::Elements(sys.len() as u64));
     group.bench_function("m40_0.30_0.25", |b| {
-        b.iter(|| sys.order_parameter(40).unwrap())
+        b.iter(|| sys.order_parameter(M).unwrap())
     });
     // A floor under Phi: the cell of every particle from its fixed-point coordinates, as
     // Phi finds it (exact: one 64 x 64 -> 128-bit product per axis), and nothing else:
     // no counting and none of Eq. 7's passes over the M^2 cells.
+    let cell_of = |q: &[u64; 2]| Torus::bin(q[0], M) + M * Torus::bin(q[1], M);
     let coords = sys.coordinates();
     group.bench_function("m40_floor_cells_only", |b| {
         b.iter(|| {
             let mut sum = 0usize;
             for q in coords {
-                sum += Torus::bin(q[0], 40) + 40 * Torus::bin(q[1], 40);
+                sum += cell_of(q);
             }
             black_box(sum)
         })
@@ -115,9 +118,9 @@ fn order_parameter(c: &mut Criterion) {
     // kernel's Phi does not use it: in its fused loop (bin, then count) the scalar form is
     // as fast. It is here so that the floor the README quotes is the lowest one measured.
     let flat: Vec<u64> = coords.iter().flatten().copied().collect();
-    let bin32 = |q: u64| ((q >> 32) * 40 + (((q & 0xffff_ffff) * 40) >> 32)) >> 32;
+    let bin32 = |q: u64| ((q >> 32) * M as u64 + (((q & 0xffff_ffff) * M as u64) >> 32)) >> 32;
     for &q in &flat {
-        assert_eq!(bin32(q) as usize, Torus::bin(q, 40));
+        assert_eq!(bin32(q) as usize, Torus::bin(q, M));
     }
     let mut bins = vec![0u32; flat.len()];
     group.bench_function("m40_floor_bins_packed", |b| {
@@ -130,18 +133,15 @@ fn order_parameter(c: &mut Criterion) {
     });
     // The second part's floor: counting precomputed cells, both species packed in one word
     // per cell and four copies filled by turns, as Phi counts them (zeroing included).
-    let cells: Vec<usize> = coords
-        .iter()
-        .map(|q| Torus::bin(q[0], 40) + 40 * Torus::bin(q[1], 40))
-        .collect();
+    let cells: Vec<usize> = coords.iter().map(cell_of).collect();
     let species = sys.species_codes().to_vec();
-    let mut ways = vec![0u32; 4 * 1600];
+    let mut ways = vec![0u32; 4 * CELLS];
     group.bench_function("m40_floor_counts_only", |b| {
         b.iter(|| {
             ways.fill(0);
-            let (w01, w23) = ways.split_at_mut(3200);
-            let (w0, w1) = w01.split_at_mut(1600);
-            let (w2, w3) = w23.split_at_mut(1600);
+            let (w01, w23) = ways.split_at_mut(2 * CELLS);
+            let (w0, w1) = w01.split_at_mut(CELLS);
+            let (w2, w3) = w23.split_at_mut(CELLS);
             let one = |s: u8| 1u32 << (16 * (s & 1) as u32);
             for (c, s) in black_box(&cells)
                 .chunks_exact(4)
