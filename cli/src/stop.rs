@@ -51,11 +51,7 @@ pub fn requested() -> Option<i32> {
     }
 }
 
-/// The signal's name as the shell spells it.
+/// The signal's name as the shell spells it ("SIGTERM").
 pub fn name(sig: i32) -> String {
-    match sig {
-        2 => "SIGINT".into(),
-        15 => "SIGTERM".into(),
-        other => format!("signal {other}"),
-    }
+    signal_hook::low_level::signal_name(sig).map_or_else(|| format!("signal {sig}"), str::to_owned)
 }
