@@ -127,6 +127,11 @@ impl Sys {
     fn restore_meter(&self, buf: &[u8]) -> St {
         unsafe { shaketray_meter_restore(self.0, buf.as_ptr(), buf.len()) }
     }
+    fn counters(&self) -> shaketray_counters {
+        let mut c = shaketray_counters::default();
+        assert_eq!(unsafe { shaketray_get_counters(self.0, &mut c) }, St::Ok);
+        c
+    }
     /// (samples, x_ave^L bits, MSD bits) of the 1D meter.
     fn meter_bits(&self) -> (u64, u64, u64) {
         let (mut n, mut mean, mut msd) = (0, 0.0, 0.0);
@@ -186,8 +191,7 @@ fn default_case_after_1000_steps_matches_the_golden_hash() {
         assert_eq!(shaketray_step_count(sys.0, &mut n), St::Ok);
     }
     assert_eq!((t, n), (kernel.time(), 1000));
-    let mut c = shaketray_counters::default();
-    assert_eq!(unsafe { shaketray_get_counters(sys.0, &mut c) }, St::Ok);
+    let c = sys.counters();
     assert_eq!(c.contacts, kernel.counters().contacts);
     assert_eq!(c.neighbour_builds, kernel.counters().neighbour_builds);
     assert!(c.placement_iterations > 0);
@@ -413,8 +417,9 @@ fn capacity_dimension_and_readiness_are_checked() {
         );
         // Refused before anything was overwritten: the block state is still there.
         assert_eq!(shaketray_step(line.0, 1), St::Ok);
-        // A placement that fails while relaxing leaves the system empty.
-        let crowded = Sys::area_fractions(&p2, 0.02, 0.02, 1);
+        // A placement that fails while relaxing leaves the system empty; a handle beside
+        // it steps on.
+        let beside = Sys::area_fractions(&p2, 0.02, 0.02, 1);
         let mut tight = p2;
         tight.box_size = 6.0;
         let mut small = null_mut();
@@ -428,7 +433,7 @@ fn capacity_dimension_and_readiness_are_checked() {
             message(small.0)
         );
         assert_eq!(shaketray_step(small.0, 1), St::NotReady);
-        assert_eq!(shaketray_step(crowded.0, 1), St::Ok);
+        assert_eq!(shaketray_step(beside.0, 1), St::Ok);
     }
 }
 
@@ -445,64 +450,58 @@ fn a_refused_state_changes_nothing() {
     let twin = Sys::block(&p, 8, 16);
     line.step(50);
     twin.step(50);
-    let mut before = (0, 0, 0.0);
-    let mut after = (0, 0, 0.0);
-    let observe = |s: &Sys, o: &mut (u64, u64, f64)| unsafe {
-        o.0 = s.hash();
-        assert_eq!(shaketray_meter_samples(s.0, &mut o.1), St::Ok);
-        assert_eq!(shaketray_mean_large_spacing(s.0, &mut o.2), St::Ok);
-    };
-    observe(&line, &mut before);
-    assert!(before.1 > 0, "the meter is sampling");
+    // The state and the whole meter reading.
+    let observe = |s: &Sys| (s.hash(), s.meter_bits());
+    let before = observe(&line);
+    assert!(before.1 .0 > 0, "the meter is sampling");
     let species = [0u8, 1];
     let positions = [1.0, f64::NAN];
     let velocities = [0.0, 0.0];
-    unsafe {
-        let refusals = [
-            (shaketray_set_block(line.0, 30, 0), St::PlacementFailed),
-            (shaketray_set_block(line.0, 9000, 0), St::CapacityExceeded),
-            (shaketray_set_random(line.0, 30, 0, 1), St::PlacementFailed),
-            (
+    type Set<'a> = &'a dyn Fn(&Sys) -> St;
+    let refusals: [(Set, St); 4] = [
+        (
+            &|s| unsafe { shaketray_set_block(s.0, 30, 0) },
+            St::PlacementFailed,
+        ),
+        (
+            &|s| unsafe { shaketray_set_block(s.0, 9000, 0) },
+            St::CapacityExceeded,
+        ),
+        (
+            &|s| unsafe { shaketray_set_random(s.0, 30, 0, 1) },
+            St::PlacementFailed,
+        ),
+        (
+            &|s| unsafe {
                 shaketray_set_explicit(
-                    line.0,
+                    s.0,
                     2,
                     species.as_ptr(),
                     positions.as_ptr(),
                     velocities.as_ptr(),
                     7,
-                ),
-                St::InvalidArgument,
-            ),
-        ];
-        for (k, (got, want)) in refusals.into_iter().enumerate() {
-            assert_eq!(got, want, "refusal {k}: {}", message(line.0));
-            observe(&line, &mut after);
-            assert_eq!(
-                (after.0, after.1, after.2.to_bits()),
-                (before.0, before.1, before.2.to_bits()),
-                "refusal {k} changed the state or its meter"
-            );
-        }
+                )
+            },
+            St::InvalidArgument,
+        ),
+    ];
+    for (k, (set, want)) in refusals.into_iter().enumerate() {
+        assert_eq!(set(&line), want, "refusal {k}: {}", message(line.0));
+        assert_eq!(
+            observe(&line),
+            before,
+            "refusal {k} changed the state or its meter"
+        );
     }
     line.step(100);
     twin.step(100);
-    observe(&line, &mut after);
-    observe(&twin, &mut before);
-    assert_eq!(
-        (after.0, after.1, after.2.to_bits()),
-        (before.0, before.1, before.2.to_bits())
-    );
+    assert_eq!(observe(&line), observe(&twin));
     // Not even the neighbour list was dropped: the same builds as the twin's.
-    let counters = |s: &Sys| {
-        let mut c = MaybeUninit::<shaketray_counters>::uninit();
-        assert_eq!(
-            unsafe { shaketray_get_counters(s.0, c.as_mut_ptr()) },
-            St::Ok
-        );
-        let c = unsafe { c.assume_init() };
+    let lists = |s: &Sys| {
+        let c = s.counters();
         (c.neighbour_builds, c.listed_pairs, c.placement_iterations)
     };
-    assert_eq!(counters(&line), counters(&twin));
+    assert_eq!(lists(&line), lists(&twin));
 
     // 2D: counts past the capacity and past the densest packing.
     let p2 = defaults(2);
