@@ -49,5 +49,5 @@ pub use meter::AgglutinationMeter;
 pub use observables::order_parameter_of_field;
 pub use params::{Counts, Params, Species, SpeciesParams};
 pub use placement::{PlacementOptions, PlacementReport};
-pub use system::{Counters, ExplicitState, System};
+pub use system::{Counters, ExplicitState, System, VELOCITY_FLOOR};
 pub use torus::Torus;

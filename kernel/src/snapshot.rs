@@ -28,7 +28,7 @@
 use crate::error::{Error, SnapshotError};
 use crate::hash::Fnv1a;
 use crate::params::{Params, SpeciesParams};
-use crate::system::{params_words, System};
+use crate::system::{flush_tiny, params_words, System};
 
 pub const MAGIC: &[u8; 8] = b"SHAKETRY";
 pub const FORMAT_VERSION: u32 = 1;
@@ -220,14 +220,17 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 *c = r.u64();
             }
         }
+        // The velocity floor of the step (a no-op on any snapshot a system wrote, whose
+        // velocities already keep it, and whose carried forces are never subnormal).
         for v in self.vel[..n].iter_mut() {
             for c in v.iter_mut() {
-                *c = r.f64();
+                *c = flush_tiny(r.f64());
             }
         }
         for f in self.force[..n].iter_mut() {
             for c in f.iter_mut() {
-                *c = r.f64();
+                let value = r.f64();
+                *c = if value.is_subnormal() { 0.0 } else { value };
             }
         }
         self.step = header.step;

@@ -279,7 +279,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         for i in 0..n {
             for a in 0..D {
                 self.pos[i][a] = self.torus.coordinate(state.positions[i][a]);
-                self.vel[i][a] = state.velocities[i][a];
+                self.vel[i][a] = flush_tiny(state.velocities[i][a]);
             }
             self.species[i] = state.species[i] as u8;
         }
@@ -480,9 +480,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 force[i][a] = 0.0;
                 let kick = h * fa;
                 if CLOSE {
-                    va += kick;
+                    va = flush_tiny(va + kick);
                 }
-                va += kick;
+                va = flush_tiny(va + kick);
                 vel[i][a] = va;
                 let x = va * dt_per_quantum;
                 total[a] += libm::fabs(x);
@@ -538,7 +538,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             for a in 0..D {
                 let fa = with_friction(force[i][a], mu[s], vel[i][a], tray[a]);
                 force[i][a] = fa;
-                let va = vel[i][a] + h[s] * fa;
+                let va = flush_tiny(vel[i][a] + h[s] * fa);
                 vel[i][a] = va;
                 finite &= va.is_finite();
             }
@@ -938,6 +938,36 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::
 #[inline(always)]
 fn with_friction(f: f64, mu: f64, v: f64, tray: f64) -> f64 {
     f - mu * (v - tray)
+}
+
+/// The velocity floor, cm/s: after every half kick, and when a state is loaded, a velocity
+/// component whose magnitude is below it is set to exactly +0 (MODEL.md section 6).
+///
+/// Without it, a particle that no force pushes along y keeps a v_y decaying as
+/// exp(-mu t / m) until it is subnormal (about 18 s after its last contact for S), and the
+/// settled state of a parallel-stripe run computes on subnormal numbers, 5-6x slower per
+/// step on common CPUs. The rule is the same on every target and needs no FPU mode.
+///
+/// It is physically void: a velocity below the floor moves a particle by 1e-104 cm a step
+/// at dt = 1e-4 s, 1e-87 of a drift quantum (3.5e-17 cm at W = 40), and a drift rounds
+/// every move below half a quantum (v < 1.7e-13 cm/s at the defaults) to no move at all.
+/// And it keeps the step normal: every stored velocity is 0 or at least 1e-100 in
+/// magnitude, so each product the step forms from one (v dt, mu v, gamma_ij (v_i - v_j),
+/// (dt/2m) F) stays above 1e-100 times the coefficient, times 2^-52 where a difference of
+/// two such values comes first: normal (>= 2.2e-308) whenever the coefficients mu_i,
+/// gamma_ij, k, dt/(2 m_i) and the time step in drift quanta lie within [1e-60, 1e60],
+/// which the paper's values and any physical choice do by far. `NaN` and infinities pass
+/// through unchanged, so non-finite states are still detected.
+pub const VELOCITY_FLOOR: f64 = 1e-100;
+
+/// [`VELOCITY_FLOOR`]'s rule: `v`, or +0 where |v| is below the floor (-0 included).
+#[inline(always)]
+pub(crate) fn flush_tiny(v: f64) -> f64 {
+    if libm::fabs(v) < VELOCITY_FLOOR {
+        0.0
+    } else {
+        v
+    }
 }
 
 /// Entry `i` of a full-capacity array, for an `i` the caller knows to be below `N`. When
