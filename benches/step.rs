@@ -55,6 +55,23 @@ fn step_2d(c: &mut Criterion) {
     group.finish();
 }
 
+/// The settled state against the random start: the default case at t = 130 s (its stripes
+/// formed; the fixture comes from the command in kernel/examples/timing.rs) and the same
+/// case 2,000 steps after placement, measured together.
+fn step_2d_settled(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step_2d_settled_0.30_0.25");
+    let mut start = warmed(0.30, 0.25);
+    let mut settled = boxed::<Paper2D>();
+    settled
+        .restore_snapshot(include_bytes!("fixtures/settled-0.30-0.25-t130.snap"))
+        .unwrap();
+    for (name, sys) in [("random_start", &mut start), ("t130", &mut settled)] {
+        group.throughput(Throughput::Elements(STEPS * sys.len() as u64));
+        group.bench_function(name, |b| b.iter(|| sys.step(STEPS).unwrap()));
+    }
+    group.finish();
+}
+
 /// Cost per particle-step from 2,648 to over 100,000 particles at (0.30, 0.25): W = 40 .. 250
 /// (the W = 40, 80, 160, 240, and 250 to pass 100,000).
 fn size_scan(c: &mut Criterion) {
@@ -158,5 +175,12 @@ fn order_parameter(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step_2d, size_scan, step_1d, order_parameter);
+criterion_group!(
+    benches,
+    step_2d,
+    step_2d_settled,
+    size_scan,
+    step_1d,
+    order_parameter
+);
 criterion_main!(benches);

@@ -5,6 +5,11 @@
 #     bash benches/lammps/compare.sh [STEPS] [W] [RHO_L RHO_S ...]
 #     (defaults: 20000 steps, W = 40, the points (0.30, 0.25) and (0.30, 0.55))
 #
+# After the random starts, one more row starts from the settled state: the default case
+# at t = 130 s (benches/fixtures/settled-0.30-0.25-t130.snap, made by the command in
+# kernel/examples/timing.rs), where a parallel-stripe run spends most of its 200 s. SETTLED=0
+# skips it.
+#
 # Needs LAMMPS's `lmp` on PATH with the GRANULAR package (Debian: apt-get install lammps);
 # this script installs nothing. The state comes from shaketray's own placement (seed 1),
 # written as a LAMMPS data file that both engines read, so both start from the same
@@ -50,9 +55,9 @@ printf '%-12s %6s %6s %10s %10s %10s %7s %7s %7s\n' "rho_L,rho_S" "N" "steps" "s
     "LAMMPS" "ratio" "native" "best"
 median() { python3 -c "import statistics, sys; print(f'{statistics.median(map(float, sys.argv[1:])):.2f}')" "$@"; }
 least() { python3 -c "import sys; print(f'{min(map(float, sys.argv[1:])):.2f}')" "$@"; }
-for ((k = 0; k < ${#points[@]}; k += 2)); do
-    rl=${points[k]} rs=${points[k+1]}
-    "$timing" export "$rl" "$rs" 1 "$w" "$work/state.data" 2>/dev/null
+# Time both engines on $work/state.data and print one row labelled $1.
+compare_state() {
+    local label=$1
     ours_all=() native_all=() lmp_all=()
     # The engines take turns, so that a slow spell of the machine falls on all of them.
     for ((r = 0; r < repeat; r++)); do
@@ -63,7 +68,7 @@ for ((k = 0; k < ${#points[@]}; k += 2)); do
             theirs=$("$timing_native" run "$work/state.data" "$steps")
             native_all+=("$(ns_of "$theirs")")
             if [ "$(hash_of "$ours")" != "$(hash_of "$theirs")" ]; then
-                echo "error: target-cpu=native changed the result at ($rl, $rs):" \
+                echo "error: target-cpu=native changed the result at $label:" \
                     "$(hash_of "$ours") vs $(hash_of "$theirs")" >&2
                 exit 1
             fi
@@ -83,11 +88,21 @@ for ((k = 0; k < ${#points[@]}; k += 2)); do
         native_ns=$(median "${native_all[@]}")
         native_ratio=$(python3 -c "print(f'{$lmp_ns / $native_ns:.2f}x')")
     fi
-    printf '%-12s %6s %6s %7s ns %7s ns %7s ns %7s %7s %7s\n' "$rl,$rs" "$n" "$steps" "$ours_ns" \
+    printf '%-12s %6s %6s %7s ns %7s ns %7s ns %7s %7s %7s\n' "$label" "$n" "$steps" "$ours_ns" \
         "$native_ns" "$lmp_ns" "$ratio" "$native_ratio" "$best"
     echo "    runs (ns): shaketray ${ours_all[*]}; native ${native_all[*]:--}; LAMMPS ${lmp_all[*]}"
+}
+for ((k = 0; k < ${#points[@]}; k += 2)); do
+    rl=${points[k]} rs=${points[k+1]}
+    "$timing" export "$rl" "$rs" 1 "$w" "$work/state.data" 2>/dev/null
+    compare_state "$rl,$rs"
 done
+if [ "${SETTLED:-1}" = 1 ]; then
+    "$timing" data benches/fixtures/settled-0.30-0.25-t130.snap "$work/state.data"
+    compare_state "settled"
+fi
 echo "(ns per particle-step, medians of $repeat runs each, the engines taking turns; ratio ="
 echo " LAMMPS time / shaketray time, of the medians; native = the same code built with"
 echo " -C target-cpu=native, checked to end in the same state hash; best = the fastest"
-echo " LAMMPS run / the fastest portable shaketray run)"
+echo " LAMMPS run / the fastest portable shaketray run; settled = the default case at"
+echo " t = 130 s, the state a parallel-stripe run spends most of its time in)"

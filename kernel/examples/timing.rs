@@ -2,8 +2,18 @@
 //!
 //!     timing export RHO_L RHO_S SEED W OUT.data   # kernel placement -> LAMMPS data file
 //!     timing run STATE.data STEPS                 # load that state, time STEPS steps
+//!     timing settle RHO_L RHO_S SEED W T OUT.snap # run to t = T, save a kernel snapshot
+//!     timing data STATE.snap OUT.data             # a snapshot -> LAMMPS data file
+//!     timing run-snapshot STATE.snap STEPS        # restore a snapshot, time STEPS steps
 //!
-//! Both engines read the same data file, so they start from the same doubles.
+//! Both engines read the same data file, so they start from the same doubles. `settle`
+//! prints, per 10 s of simulated time, the cost per particle-step on this machine and the
+//! number of subnormal velocity and force components (the CPU-independent measure of the
+//! slow arithmetic that the velocity floor removes). The settled-state fixture of the
+//! benches is made with it:
+//!
+//!     cargo run --release -p shaketray-kernel --example timing -- \
+//!         settle 0.30 0.25 1 40 130 benches/fixtures/settled-0.30-0.25-t130.snap
 
 use shaketray_kernel::{ExplicitState, Params, PlacementOptions, Species, System};
 use std::io::Write;
@@ -26,17 +36,31 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("export") if args.len() == 6 => export(&args[1..]),
-        Some("run") if args.len() == 3 => run(
-            &args[1],
-            args[2]
-                .parse()
-                .unwrap_or_else(|_| fail("STEPS must be an integer")),
+        Some("settle") if args.len() == 7 => settle(&args[1..]),
+        Some("data") if args.len() == 3 => {
+            let sys = restored(&args[1]);
+            write_data(&sys, &args[2], &format!("restored from {}", args[1]));
+        }
+        Some("run-snapshot") if args.len() == 3 => {
+            let mut sys = restored(&args[1]);
+            time_steps(&mut sys, steps_arg(&args[2]));
+        }
+        Some("run") if args.len() == 3 => run(&args[1], steps_arg(&args[2])),
+        _ => fail(
+            "usage: timing export RHO_L RHO_S SEED W OUT.data | timing run STATE.data STEPS | \
+             timing settle RHO_L RHO_S SEED W T OUT.snap | timing data STATE.snap OUT.data | \
+             timing run-snapshot STATE.snap STEPS",
         ),
-        _ => fail("usage: timing export RHO_L RHO_S SEED W OUT.data | timing run STATE.data STEPS"),
     }
 }
 
-fn export(a: &[String]) {
+fn steps_arg(s: &str) -> u64 {
+    s.parse()
+        .unwrap_or_else(|_| fail("STEPS must be an integer"))
+}
+
+/// The paper's system at (rho_L, rho_S) from `seed` on a W x W tray.
+fn placed(a: &[String]) -> (Box<Big>, String) {
     let num = |s: &String| {
         s.parse::<f64>()
             .unwrap_or_else(|_| fail(&format!("not a number: {s}")))
@@ -62,16 +86,69 @@ fn export(a: &[String]) {
         report.iterations,
         t0.elapsed().as_secs_f64()
     );
+    let header = format!(
+        "W={} N_L={} N_S={} seed={seed}",
+        params.box_size, counts.large, counts.small
+    );
+    (sys, header)
+}
+
+fn export(a: &[String]) {
+    let (sys, header) = placed(a);
+    write_data(&sys, &a[4], &header);
+}
+
+/// Run the placed system to t = T in 10 s segments, reporting each, and save a snapshot.
+fn settle(a: &[String]) {
+    let (mut sys, _) = placed(a);
+    let t_end: f64 = a[4].parse().unwrap_or_else(|_| fail("T must be a number"));
+    let dt = sys.params().dt;
+    let segment = libm::round(10.0 / dt) as u64;
+    let total = libm::round(t_end / dt) as u64;
+    println!("t_s,ns_per_particle_step,subnormal_components");
+    while sys.step_count() < total {
+        let steps = segment.min(total - sys.step_count());
+        let t0 = Instant::now();
+        sys.step(steps).unwrap_or_else(|e| fail(&e.to_string()));
+        let ns = t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * sys.len() as f64);
+        let subnormal = sys
+            .velocities()
+            .iter()
+            .chain(sys.forces())
+            .flatten()
+            .filter(|c| c.is_subnormal())
+            .count();
+        println!("{},{ns:.2},{subnormal}", sys.time());
+    }
+    let mut buf = vec![0u8; sys.snapshot_size()];
+    sys.write_snapshot(&mut buf)
+        .unwrap_or_else(|e| fail(&e.to_string()));
+    std::fs::write(&a[5], &buf).unwrap_or_else(|e| fail(&format!("{}: {e}", a[5])));
+    eprintln!(
+        "t = {} s, hash {:#018x}: {} ({} bytes)",
+        sys.time(),
+        sys.state_hash(),
+        a[5],
+        buf.len()
+    );
+}
+
+fn restored(path: &str) -> Box<Big> {
+    let buf = std::fs::read(path).unwrap_or_else(|e| fail(&format!("{path}: {e}")));
+    let mut sys = boxed();
+    sys.restore_snapshot(&buf)
+        .unwrap_or_else(|e| fail(&format!("{path}: {e}")));
+    sys
+}
+
+/// The state as a LAMMPS data file (atom style sphere), positions and velocities.
+fn write_data(sys: &Big, path: &str, header: &str) {
+    let params = sys.params();
     let mut out = std::io::BufWriter::new(
-        std::fs::File::create(&a[4]).unwrap_or_else(|e| fail(&e.to_string())),
+        std::fs::File::create(path).unwrap_or_else(|e| fail(&e.to_string())),
     );
     let w = params.box_size;
-    writeln!(
-        out,
-        "shaketray state: W={w} N_L={} N_S={} seed={seed}\n",
-        counts.large, counts.small
-    )
-    .unwrap();
+    writeln!(out, "shaketray state: {header}\n").unwrap();
     writeln!(
         out,
         "{} atoms\n2 atom types\n\n0 {w} xlo xhi\n0 {w} ylo yhi\n-0.5 0.5 zlo zhi\n",
@@ -145,6 +222,11 @@ fn run(path: &str, steps: u64) {
         },
     )
     .unwrap_or_else(|e| fail(&e.to_string()));
+    time_steps(&mut sys, steps);
+}
+
+/// Time `steps` steps and print the one-line report compare.sh reads.
+fn time_steps(sys: &mut Big, steps: u64) {
     let t0 = Instant::now();
     sys.step(steps).unwrap_or_else(|e| fail(&e.to_string()));
     let secs = t0.elapsed().as_secs_f64();

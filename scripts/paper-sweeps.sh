@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# The paper's phase diagrams at its own protocol (W = 40 cm, T = 200 s, one seed a point),
+# and seed replicates at the Fig. 1 states and the corners of the paper's regions.
+#
+#     bash scripts/paper-sweeps.sh            # into docs/data/, resumable
+#     SHAKETRAY=path/to/shaketray JOBS=2 OUT_ROOT=/scratch bash scripts/paper-sweeps.sh
+#
+# Hours of CPU time (docs/reproduction.md gives the measured wall time per figure). Every
+# finished point is kept in <folder>/points/ the moment it ends and skipped on a rerun, so
+# the script can be stopped at any time and run again to continue. Each grid runs as four
+# interleaved shards (indices 0, 2, 1, 3 mod 4), so a partial run already covers its
+# whole map at a quarter, then half, of the resolution.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT_ROOT=${OUT_ROOT:-docs/data}
+JOBS=${JOBS:-$(nproc)}
+if [[ -z ${SHAKETRAY:-} ]]; then
+    cargo build --release -p shaketray-cli
+    SHAKETRAY=target/release/shaketray
+fi
+
+run_grid() { # NAME, then sweep arguments
+    local name=$1
+    shift
+    for shard in 1 3 2 4; do
+        echo "== $name: shard $shard/4 ($(date -u +%FT%TZ))"
+        "$SHAKETRAY" sweep "$@" --w 40 --t-end 200 --jobs "$JOBS" --shard "$shard/4" \
+            --out "$OUT_ROOT/$name"
+    done
+}
+
+run_grid fig2-w40-t200 --grid fig2
+run_grid fig3-w40-t200 --grid fig3
+
+# Four seeds at the Fig. 1 states and at the corners of the regions of MODEL.md section 7:
+# (a) rho_L <= 0.1 or rho_S <= 0.1; (b) rho_L >= 0.15, rho_S >= 0.45; (c) rho_L + rho_S
+# <= 0.55, 0.15 <= rho_L <= 0.40, 0.15 <= rho_S <= 0.35; (d) 0.55 <= rho_L + rho_S <= 0.85,
+# 0.20 <= rho_S <= 0.40.
+corners=(
+    0.10,0.65 0.30,0.55 0.30,0.25 0.40,0.40            # Fig. 1 (a)-(d)
+    0.05,0.05 0.10,0.75 0.75,0.10 0.10,0.10            # (a)
+    0.15,0.45 0.15,0.70 0.40,0.45                      # (b)
+    0.15,0.15 0.15,0.35 0.40,0.15 0.20,0.35            # (c)
+    0.35,0.20 0.65,0.20 0.15,0.40 0.45,0.40            # (d)
+)
+points=()
+for c in "${corners[@]}"; do
+    for r in 1 2 3 4; do
+        points+=(--point "rho_l=${c%,*},rho_s=${c#*,},replicate=$r")
+    done
+done
+echo "== replicates-w40-t200 ($(date -u +%FT%TZ))"
+"$SHAKETRAY" sweep "${points[@]}" --w 40 --t-end 200 --jobs "$JOBS" \
+    --out "$OUT_ROOT/replicates-w40-t200"
+echo "== done ($(date -u +%FT%TZ))"
