@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Determinism beyond this machine's default build: the kernel builds for a bare-metal
 # target (no std, no allocator), and the golden values (tests/golden/values.txt) come out
-# bit for bit the same on aarch64 under qemu and with -C target-cpu=native.
+# bit for bit the same on aarch64 under qemu, with -C target-cpu=native, and on wasm32 (the C
+# ABI built for wasm32-unknown-unknown, run by node: tests/web.sh).
 # Called by tests/run-all.sh; installs what it needs and fails loudly when it cannot.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -35,4 +36,7 @@ cargo test --release --target aarch64-unknown-linux-gnu --test golden
 echo "--- x86_64 with -C target-cpu=native: golden values"
 RUSTFLAGS="-C target-cpu=native" cargo test --release --test golden --target-dir target/native
 
-echo "determinism: bare-metal build, aarch64 and target-cpu=native golden values all pass"
+echo "--- wasm32 under node: golden values through the C ABI"
+bash tests/web.sh node
+
+echo "determinism: bare-metal build, aarch64, target-cpu=native and wasm32 golden values all pass"
