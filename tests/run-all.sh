@@ -31,4 +31,7 @@ bash tests/determinism.sh
 step "C ABI: header as C99/C++11, C (static, dynamic), C++, Python; valgrind; one hash"
 bash ffi/tests/callers.sh
 
+step "web page: headless chromium runs the served page to the golden hash and Phi"
+bash tests/web.sh browser
+
 step "all tests passed"
