@@ -17,6 +17,6 @@ CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_STRIP=debuginfo \
     cargo build --quiet -p shaketray-ffi --release --target wasm32-unknown-unknown
 
 mkdir -p "$out"
-cp target/wasm32-unknown-unknown/release/shaketray.wasm "$out/"
+cp "${CARGO_TARGET_DIR:-target}/wasm32-unknown-unknown/release/shaketray.wasm" "$out/"
 cp web/index.html web/style.css web/app.js web/worker.js web/shaketray.js "$out/"
 echo "web: the page is in $out ($(du -k "$out/shaketray.wasm" | cut -f1) kB of wasm)"
