@@ -54,6 +54,23 @@
 #include <stdint.h>
 
 /**
+ * Major version of the library this header belongs to; `shaketray_version()` gives the
+ * version of the library loaded at run time ("MAJOR.MINOR.PATCH"). Within 0.x a new minor
+ * version may change the ABI, so the SONAME is libshaketray.so.0.MINOR.
+ */
+#define SHAKETRAY_VERSION_MAJOR 0
+
+/**
+ * Minor version of the library this header belongs to.
+ */
+#define SHAKETRAY_VERSION_MINOR 1
+
+/**
+ * Patch version of the library this header belongs to.
+ */
+#define SHAKETRAY_VERSION_PATCH 0
+
+/**
  * Largest number of particles a system can hold, in 1D and in 2D.
  */
 #define SHAKETRAY_MAX_PARTICLES 262144

@@ -28,6 +28,42 @@ use shaketray_kernel::{Counts, Error, Params, PlacementOptions, Species, Species
 use engine::{Config, Engine, Head, Init, Reading};
 use message::{fail, panic_failure, record_thread, thread_message, Failure};
 
+/// Major version of the library this header belongs to; `shaketray_version()` gives the
+/// version of the library loaded at run time ("MAJOR.MINOR.PATCH"). Within 0.x a new minor
+/// version may change the ABI, so the SONAME is libshaketray.so.0.MINOR.
+pub const SHAKETRAY_VERSION_MAJOR: u32 = 0;
+
+/// Minor version of the library this header belongs to.
+pub const SHAKETRAY_VERSION_MINOR: u32 = 1;
+
+/// Patch version of the library this header belongs to.
+pub const SHAKETRAY_VERSION_PATCH: u32 = 0;
+
+// The header's version macros are these literals (cbindgen cannot evaluate env!): a version
+// bump in Cargo.toml that forgets them fails to compile here.
+const _: () = assert!(
+    SHAKETRAY_VERSION_MAJOR == decimal(env!("CARGO_PKG_VERSION_MAJOR"))
+        && SHAKETRAY_VERSION_MINOR == decimal(env!("CARGO_PKG_VERSION_MINOR"))
+        && SHAKETRAY_VERSION_PATCH == decimal(env!("CARGO_PKG_VERSION_PATCH")),
+    "SHAKETRAY_VERSION_* differ from the crate version: update them and regenerate the header"
+);
+
+/// The value of a string of decimal digits, at compile time.
+const fn decimal(digits: &str) -> u32 {
+    let bytes = digits.as_bytes();
+    let mut value = 0u32;
+    let mut i = 0;
+    while i < bytes.len() {
+        assert!(
+            bytes[i].is_ascii_digit(),
+            "a version component is not a number"
+        );
+        value = value * 10 + (bytes[i] - b'0') as u32;
+        i += 1;
+    }
+    value
+}
+
 /// Largest number of particles a system can hold, in 1D and in 2D.
 pub const SHAKETRAY_MAX_PARTICLES: usize = 262_144;
 const _: () = assert!(SHAKETRAY_MAX_PARTICLES == engine::MAX_PARTICLES);
