@@ -34,4 +34,7 @@ bash ffi/tests/callers.sh
 step "web page: headless chromium runs the served page to the golden hash and Phi"
 bash tests/web.sh browser
 
+step "installs: C through pkg-config and CMake (scripts/install.sh)"
+bash tests/install.sh
+
 step "all tests passed"
