@@ -113,7 +113,7 @@ target_link_libraries(tray PRIVATE shaketray::shaketray)
 add_executable(tray_static $root/examples/c/paper_default.c)
 target_link_libraries(tray_static PRIVATE shaketray::static)
 EOF
-    cmake --version | head -n 1
+    cmake --version | sed -n 1p
     quiet cmake -S "$project" -B "$project/build" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release
     quiet cmake --build "$project/build"
     cp "$project/build/tray" "$bin/cmake_dynamic"
@@ -130,15 +130,20 @@ EOF
     echo "find_package(shaketray 0.2) is refused (shaketray $version is 0.1)"
 
     sub "the dynamic programs load $soname from the prefix; the static ones load no libshaketray"
+    # (Outputs are read whole: `cmd | grep -q` can fail under pipefail when grep stops early.)
+    local dynamic loaded
     for p in c_dynamic cpp_dynamic cmake_dynamic version; do
-        readelf -d "$bin/$p" | grep -q "Shared library: \[$soname\]" || fail "$p does not need $soname"
-        ldd "$bin/$p" | grep -q "$soname => $libdir/$soname" || {
-            ldd "$bin/$p"
+        dynamic=$(readelf -d "$bin/$p")
+        loaded=$(ldd "$bin/$p")
+        grep -q "Shared library: \[$soname\]" <<<"$dynamic" || fail "$p does not need $soname"
+        grep -q "$soname => $libdir/$soname" <<<"$loaded" || {
+            echo "$loaded"
             fail "$p does not load $libdir/$soname"
         }
     done
     for p in c_static cmake_static; do
-        if readelf -d "$bin/$p" | grep -q 'Shared library: \[libshaketray'; then
+        dynamic=$(readelf -d "$bin/$p")
+        if grep -q 'Shared library: \[libshaketray' <<<"$dynamic"; then
             fail "$p needs libshaketray.so"
         fi
     done
