@@ -2,7 +2,7 @@
 
 mod common;
 use common::{boxed, paper_default, Line, Paper2D, Small2D};
-use shaketray_kernel::{Counts, Error, Params, SnapshotError};
+use shaketray_kernel::{Counts, Error, Params, PlacementOptions, SnapshotError};
 
 fn snapshot_of(sys: &Paper2D) -> Vec<u8> {
     let mut buf = vec![0; sys.snapshot_size()];
@@ -114,4 +114,88 @@ fn line_snapshot_round_trip() {
     a.step(500).unwrap();
     b.step(500).unwrap();
     assert_eq!(a.state_hash(), b.state_hash());
+}
+
+/// A restored system rebuilt at the saved neighbour reference holds the list the writer
+/// held, so it rebuilds at the same steps and ends with the writer's counters; without it
+/// the restore's own build shifts the later ones (which the test checks happens, so that
+/// it can fail).
+#[test]
+fn a_restore_rebuilt_at_the_saved_reference_keeps_the_rebuild_schedule() {
+    let mut params = Params::paper_2d();
+    params.box_size = 10.0;
+    let counts = params.counts_for_area_fractions(0.30, 0.25).unwrap();
+    let fresh = || {
+        let mut sys = boxed::<Small2D>();
+        sys.init_random(&params, counts, 3, &PlacementOptions::default())
+            .unwrap();
+        sys
+    };
+    let total = 4000;
+    let mut straight = fresh();
+    straight.step(total).unwrap();
+    let end = straight.counters();
+    let mut shifted = 0;
+    for cut in (150..total).step_by(350) {
+        let mut first = fresh();
+        first.step(cut).unwrap();
+        let before = first.counters();
+        let mut buf = vec![0; first.snapshot_size()];
+        first.write_snapshot(&mut buf).unwrap();
+        let mut reference = first.neighbour_reference().to_vec();
+        let saved = reference.clone();
+
+        let mut exact = boxed::<Small2D>();
+        exact.restore_snapshot(&buf).unwrap();
+        exact.rebuild_neighbours_at(&mut reference).unwrap();
+        assert_eq!(reference, saved, "the reference comes back as it went");
+        assert_eq!(exact.neighbour_reference(), &saved[..]);
+        assert_eq!(exact.counters().listed_pairs, before.listed_pairs);
+        exact.step(total - cut).unwrap();
+        let c = exact.counters();
+        assert_eq!(exact.state_hash(), straight.state_hash(), "cut at {cut}");
+        assert_eq!(
+            (
+                before.neighbour_builds + c.neighbour_builds,
+                before.neighbour_fallbacks + c.neighbour_fallbacks,
+                c.listed_pairs
+            ),
+            (
+                end.neighbour_builds,
+                end.neighbour_fallbacks,
+                end.listed_pairs
+            ),
+            "cut at {cut}"
+        );
+
+        let mut plain = boxed::<Small2D>();
+        plain.restore_snapshot(&buf).unwrap();
+        plain.step(total - cut).unwrap();
+        assert_eq!(plain.state_hash(), straight.state_hash(), "cut at {cut}");
+        if before.neighbour_builds + plain.counters().neighbour_builds != end.neighbour_builds {
+            shifted += 1;
+        }
+    }
+    assert!(shifted > 0, "a plain restore never moved a rebuild");
+
+    // Refusals: a reference of another length, a system that is not ready.
+    let mut sys = fresh();
+    let mut short = vec![[0u64; 2]; 3];
+    assert!(matches!(
+        sys.rebuild_neighbours_at(&mut short),
+        Err(Error::LengthMismatch { positions: 3, .. })
+    ));
+    let mut empty = boxed::<Small2D>();
+    assert_eq!(empty.rebuild_neighbours_at(&mut []), Err(Error::NotReady));
+    // Any reference is safe: a far one only makes the next step rebuild.
+    let mut far: Vec<[u64; 2]> = sys
+        .coordinates()
+        .iter()
+        .map(|q| [q[0] ^ (1 << 63), q[1]])
+        .collect();
+    let mut twin = fresh();
+    sys.rebuild_neighbours_at(&mut far).unwrap();
+    sys.step(500).unwrap();
+    twin.step(500).unwrap();
+    assert_eq!(sys.state_hash(), twin.state_hash());
 }

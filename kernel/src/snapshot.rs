@@ -241,6 +241,59 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         self.ready = true;
         Ok(())
     }
+
+    /// The coordinates at which the neighbour list was last built, one per particle (fixed
+    /// point, like [`coordinates`](Self::coordinates)).
+    ///
+    /// A snapshot does not hold them, since no result depends on the list: a restored
+    /// system builds its list where it stands, so it rebuilds at other steps than the
+    /// system that wrote the snapshot, and its work counters differ. A caller that wants
+    /// those to be the same too saves these coordinates beside the snapshot and hands them
+    /// to [`rebuild_neighbours_at`](Self::rebuild_neighbours_at) after the restore.
+    pub fn neighbour_reference(&self) -> &[[u64; D]] {
+        &self.nbr.reference[..self.len]
+    }
+
+    /// Build the neighbour list at `reference`, the [`neighbour_reference`] of the system
+    /// whose snapshot this one restored, instead of where the particles stand: the same
+    /// list as that system held, so that stepping on rebuilds it at the same steps as that
+    /// system would have. The neighbour-list counters start again from 0 (that system
+    /// counted this build), so a caller that adds them to the counts before the snapshot
+    /// gets the counts of a run never stopped.
+    ///
+    /// The state, and so every result, is untouched: whatever `reference` holds, the next
+    /// step rebuilds the list if it does not cover the particles where they stand.
+    /// `reference` serves as scratch and is handed back as it came. Refused with
+    /// [`Error::NotReady`] on a system that is not ready, and [`Error::LengthMismatch`]
+    /// when `reference` does not hold one coordinate per particle; [`Error::Crowded`] when
+    /// the touching pairs at `reference` overflow the pair capacity (the list is then
+    /// dropped, and the next step builds one where the particles stand).
+    ///
+    /// [`neighbour_reference`]: Self::neighbour_reference
+    pub fn rebuild_neighbours_at(&mut self, reference: &mut [[u64; D]]) -> Result<(), Error> {
+        if !self.ready {
+            return Err(Error::NotReady);
+        }
+        let n = self.len;
+        if reference.len() != n {
+            return Err(Error::LengthMismatch {
+                species: n,
+                positions: reference.len(),
+                velocities: n,
+            });
+        }
+        self.pos[..n].swap_with_slice(reference);
+        let built = self.rebuild();
+        self.pos[..n].swap_with_slice(reference);
+        self.nbr.builds = 0;
+        self.nbr.fallbacks = 0;
+        self.counters.neighbour_builds = 0;
+        self.counters.neighbour_fallbacks = 0;
+        if built.is_err() {
+            self.nbr.invalidate();
+        }
+        built
+    }
 }
 
 struct Header {
