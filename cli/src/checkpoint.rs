@@ -1,19 +1,25 @@
 //! `checkpoint.bin`: what `shaketray run` saves into its folder every so often, so that
 //! `--resume` continues a killed run bit-exactly.
 //!
-//! Format version 1, integers little-endian:
+//! Format version 2, integers little-endian:
 //!
 //! | offset | size | content |
 //! |---|---|---|
 //! | 0 | 8 | magic `SHKCHECK` |
-//! | 8 | 4 | format version (u32, 1) |
+//! | 8 | 4 | format version (u32, 2) |
 //! | 12 | 8 | a: bytes of the metadata (u64) |
 //! | 20 | a | metadata, UTF-8 JSON (below) |
 //! | ... | 8 | b: bytes of the kernel snapshot (u64) |
 //! | ... | b | the kernel snapshot (`kernel/src/snapshot.rs`) |
 //! | ... | 8 | c: bytes of the 1D meter state (u64; 0 in 2D) |
 //! | ... | c | the meter state (`kernel/src/meter.rs`) |
+//! | ... | 8 | d: bytes of the neighbour reference (u64) |
+//! | ... | d | where the neighbour list was built: D u64 per particle (`System::neighbour_reference`) |
 //! | end - 8 | 8 | FNV-1a 64 of every byte before it (u64) |
+//!
+//! Version 1 is the same without the neighbour reference; it is still read (a run continued
+//! from it rebuilds its neighbour list where the particles stand, so its neighbour-list
+//! work counters differ from those of a run never stopped; nothing else does).
 //!
 //! The metadata holds the shaketray version and the run's arguments (setup, snapshot
 //! times, image formats: a resume with other ones is refused), the step, the length and
@@ -38,7 +44,9 @@ use crate::Failure;
 /// The checkpoint's file name in a run folder.
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"SHKCHECK";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
+/// The format without the neighbour reference, still read.
+const VERSION_1: u32 = 1;
 
 /// A run's checkpoint: where the loop stands and what the run folder holds.
 #[derive(Clone, Debug, PartialEq)]
@@ -181,10 +189,11 @@ pub fn encode(c: &Checkpoint, dt: f64) -> Vec<u8> {
         wall_time_s: s.wall_time_s,
     };
     let meta = serde_json::to_vec(&meta).expect("serialisable");
-    let mut out = Vec::with_capacity(44 + meta.len() + s.system.len() + s.meter.len());
+    let mut out =
+        Vec::with_capacity(52 + meta.len() + s.system.len() + s.meter.len() + s.neighbours.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
-    for section in [&meta[..], &s.system[..], &s.meter[..]] {
+    for section in [&meta[..], &s.system[..], &s.meter[..], &s.neighbours[..]] {
         out.extend_from_slice(&(section.len() as u64).to_le_bytes());
         out.extend_from_slice(section);
     }
@@ -206,9 +215,10 @@ pub fn decode(buf: &[u8]) -> Result<Checkpoint, String> {
         return Err("truncated".into());
     }
     let version = u32::from_le_bytes(buf[8..12].try_into().expect("4 bytes"));
-    if version != VERSION {
+    if version != VERSION && version != VERSION_1 {
         return Err(format!(
-            "checkpoint format version {version}, this build reads version {VERSION}"
+            "checkpoint format version {version}, this build reads versions {VERSION_1} and \
+             {VERSION}"
         ));
     }
     let body = &buf[..buf.len() - 8];
@@ -236,6 +246,11 @@ pub fn decode(buf: &[u8]) -> Result<Checkpoint, String> {
     let meta = section()?;
     let system = section()?.to_vec();
     let meter = section()?.to_vec();
+    let neighbours = if version == VERSION_1 {
+        Vec::new()
+    } else {
+        section()?.to_vec()
+    };
     if at != body.len() {
         return Err("bytes after the last section".into());
     }
@@ -248,6 +263,7 @@ pub fn decode(buf: &[u8]) -> Result<Checkpoint, String> {
             step: m.step,
             system,
             meter,
+            neighbours,
             next_snapshot: m.next_snapshot,
             phi_sum: f64::from_bits(m.phi_sum_bits),
             phi_count: m.phi_count,
@@ -335,6 +351,7 @@ mod tests {
                 step: 1234,
                 system: (0..200).map(|i| i as u8).collect(),
                 meter: vec![7; 76],
+                neighbours: (0..64).map(|i| (3 * i) as u8).collect(),
                 next_snapshot: 1,
                 phi_sum: 0.1 + 0.2,
                 phi_count: 3,
@@ -371,6 +388,27 @@ mod tests {
         assert_eq!(encode(&back, 1e-4), bytes, "canonical");
     }
 
+    /// A checkpoint of format version 1 (no neighbour reference) still reads.
+    #[test]
+    fn a_version_1_checkpoint_reads_without_the_neighbour_reference() {
+        let mut c = sample();
+        c.saved.neighbours.clear();
+        let v2 = encode(&c, 1e-4);
+        // Version 1: the same bytes without the last (empty) section, sealed again.
+        let mut v1 = v2[..v2.len() - 16].to_vec();
+        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+        let mut h = Fnv1a::new();
+        h.bytes(&v1);
+        v1.extend_from_slice(&h.finish().to_le_bytes());
+        assert_eq!(decode(&v1).unwrap(), c);
+        // A version 2 file cut after its meter section is not one of version 1.
+        let mut cut = v2[..v2.len() - 16].to_vec();
+        let mut h = Fnv1a::new();
+        h.bytes(&cut);
+        cut.extend_from_slice(&h.finish().to_le_bytes());
+        assert!(decode(&cut).is_err());
+    }
+
     #[test]
     fn damaged_checkpoints_are_refused() {
         let bytes = encode(&sample(), 1e-4);
@@ -383,8 +421,8 @@ mod tests {
             assert!(decode(&b).is_err(), "flip at {at}");
         }
         let mut b = bytes.clone();
-        b[8] = 2;
-        assert!(decode(&b).unwrap_err().contains("version 2"));
+        b[8] = 3;
+        assert!(decode(&b).unwrap_err().contains("version 3"));
         let mut b = bytes.clone();
         b[100] ^= 1;
         assert!(decode(&b).unwrap_err().contains("checksum"));

@@ -222,6 +222,9 @@ pub fn command(a: &PaperArgs) -> Result<(), Failure> {
                 jobs,
                 shard: (1, 1),
                 quiet: a.quiet,
+                // A killed `paper` run continues its points in flight too.
+                checkpoint_every: Some(std::time::Duration::from_secs(60)),
+                checkpoint_every_steps: None,
             },
         )?;
         let mut files = Vec::new();

@@ -3,7 +3,7 @@
 //! A run saves a checkpoint (`checkpoint.bin`, format in [`crate::checkpoint`]) into its
 //! folder every so often, at an event boundary of the run loop; `--resume` cuts the series
 //! CSV back to what the checkpoint covers and continues, so that the folder ends as that of
-//! a run never interrupted (but for the timings and the neighbour-list work counters).
+//! a run never interrupted (but for the timings).
 
 use std::fs;
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};

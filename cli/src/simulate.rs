@@ -78,6 +78,11 @@ pub struct Saved {
     pub system: Vec<u8>,
     /// The 1D meter's saved state (`AgglutinationMeter::encode`); empty in 2D.
     pub meter: Vec<u8>,
+    /// Where the neighbour list was built (`System::neighbour_reference`, D u64 per
+    /// particle, little-endian), so that the continued run rebuilds it at the same steps
+    /// and ends with the work counters of the run never stopped; empty: the list is built
+    /// where the particles stand (checkpoints of format version 1).
+    pub neighbours: Vec<u8>,
     /// Snapshot times already taken (an index into the sorted snapshot steps).
     pub next_snapshot: usize,
     /// The Phi_av accumulators and the last Phi.
@@ -135,7 +140,9 @@ impl Outcome {
 }
 
 /// Run `setup` to its end, with snapshots at the given times (rounded to steps; times
-/// past T are ignored).
+/// past T are ignored). (Every command continues checkpoints now, through
+/// [`simulate_from`]; the tests run from t = 0.)
+#[cfg(test)]
 pub fn simulate(
     setup: &Setup,
     snapshot_times: &[f64],
@@ -203,6 +210,26 @@ fn restore<const D: usize, const N: usize, const G: usize, const P: usize>(
     if sys.params() != run.params || sys.counts() != run.counts {
         return Err(refused("other parameters or particle counts"));
     }
+    if !saved.neighbours.is_empty() {
+        if saved.neighbours.len() != 8 * D * sys.len() {
+            return Err(refused(format!(
+                "{} bytes of neighbour reference for {} particles",
+                saved.neighbours.len(),
+                sys.len()
+            )));
+        }
+        let mut reference: Vec<[u64; D]> = saved
+            .neighbours
+            .chunks_exact(8 * D)
+            .map(|p| {
+                core::array::from_fn(|a| {
+                    u64::from_le_bytes(p[8 * a..8 * a + 8].try_into().expect("8 bytes"))
+                })
+            })
+            .collect();
+        sys.rebuild_neighbours_at(&mut reference)
+            .map_err(|e| refused(format!("neighbour reference: {e}")))?;
+    }
     if sys.step_count() != saved.step {
         return Err(refused(format!(
             "step {} in the snapshot, {} in the checkpoint",
@@ -225,10 +252,17 @@ fn save<const D: usize, const N: usize, const G: usize, const P: usize>(
     let mut system = vec![0; sys.snapshot_size()];
     sys.write_snapshot(&mut system).map_err(Failure::Kernel)?;
     let c = combined(sys.counters(), run.from);
+    let neighbours = sys
+        .neighbour_reference()
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
     Ok(Saved {
         step: sys.step_count(),
         system,
         meter,
+        neighbours,
         next_snapshot: lp.next_snapshot,
         phi_sum: lp.phi_sum,
         phi_count: lp.phi_count,
@@ -717,7 +751,7 @@ mod tests {
     fn results(o: &Outcome) -> String {
         let c = o.counters;
         format!(
-            "{} {:x} {:?} {} {:?} {:?} {:?} {} {} {:x} {:x}",
+            "{} {:x} {:?} {} {:?} {:?} {:?} {} {} {:x} {:x} {} {} {}",
             o.steps,
             o.state_hash,
             o.phi_av.map(f64::to_bits),
@@ -729,6 +763,9 @@ mod tests {
             c.contacts,
             c.deepest_overlap.to_bits(),
             c.deepest_overlap_seen.to_bits(),
+            c.neighbour_builds,
+            c.neighbour_fallbacks,
+            c.listed_pairs,
         )
     }
 

@@ -4,8 +4,8 @@
 //! `--resume` continues from there; a second signal ends the process at once, as the
 //! signal would have without a handler.
 //!
-//! Only `run` installs the handlers: a sweep keeps the default (a killed sweep keeps its
-//! finished points, and a rerun skips them).
+//! `run` and `sweep` install the handlers (a sweep saves a checkpoint of every point in
+//! flight and starts no new one); `paper` keeps the default.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};

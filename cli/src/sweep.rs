@@ -8,25 +8,33 @@
 //! - `states/<key>.csv`: final particles, with `--save-states` (written before the point).
 //! - `timing/<key>.json`: wall time of the point (kept apart so results stay identical).
 //! - `results.csv`: every finished point in grid order, rewritten at the end of each run.
+//! - `checkpoints/<key>/`: while a point runs, its latest checkpoint (`checkpoint.bin`, the
+//!   format and rules of `run`'s, [`crate::checkpoint`]) and the Phi series it covers
+//!   (`phi_series.csv`). Saved every `--checkpoint-every` seconds and on SIGTERM or Ctrl-C
+//!   (which then stop the sweep); a rerun continues the point from it, bit for bit, and
+//!   removes the folder once the point file is written. Never data: no finished point
+//!   leaves one behind, and `merge` ignores it.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use clap::{Args, ValueEnum};
 use serde::{Deserialize, Serialize};
+use serde_json::Value as Json;
 use shaketray_kernel::hash::Fnv1a;
 use shaketray_kernel::rng::SplitMix64;
 use shaketray_kernel::Error as KernelError;
 
+use crate::checkpoint::{self, Checkpoint, SeriesMark};
 use crate::files::{create_dir, json_bytes, read_json, write_atomic, write_json};
 use crate::plot::{Axis, Cell, Figure, Format, HeatMap};
 use crate::progress::{clock, Style};
 use crate::run::{snapshot_csv, CountsJson, ModelArgs, Results};
 use crate::setup::{axis_label, Setup, AXES};
-use crate::simulate::{simulate, Observer, Particle, Sample};
+use crate::simulate::{simulate_from, Observer, Particle, Sample, Saved};
 use crate::Failure;
 
 /// The paper's grids.
@@ -78,6 +86,16 @@ pub struct SweepArgs {
     /// No progress lines
     #[arg(long, short)]
     pub quiet: bool,
+    /// Save each running point's checkpoint (checkpoints/<key>/) every this many seconds of
+    /// wall-clock time, at its next sample (0: none but those of --checkpoint-every-steps);
+    /// SIGTERM or Ctrl-C always saves one for every running point and stops the sweep
+    /// (exit 143 or 130). A rerun continues each point from its checkpoint
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    pub checkpoint_every: f64,
+    /// Also save a point's checkpoint at the first sample (in the 1D window: any step) at
+    /// least N steps after its previous one (deterministic; for tests)
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub checkpoint_every_steps: Option<u64>,
 }
 
 /// A grid: named axes and the points (one value per axis) in grid order.
@@ -368,12 +386,18 @@ pub struct SweepOptions {
     pub jobs: usize,
     pub shard: (usize, usize),
     pub quiet: bool,
+    /// At most this much wall time between a running point's checkpoints (None: no clock).
+    pub checkpoint_every: Option<Duration>,
+    /// Also at the first event boundary this many steps after a point's previous one.
+    pub checkpoint_every_steps: Option<u64>,
 }
 
 /// What a sweep run did.
 #[derive(Debug, Default)]
 pub struct SweepReport {
     pub ran: usize,
+    /// Of those, how many continued from a checkpoint.
+    pub resumed: usize,
     pub skipped: usize,
     pub does_not_fit: usize,
     pub errors: usize,
@@ -442,6 +466,12 @@ pub fn command(a: &SweepArgs) -> Result<(), Failure> {
     if spec.points.is_empty() {
         return Err(Failure::Usage("the grid has no points".into()));
     }
+    if !(a.checkpoint_every.is_finite() && a.checkpoint_every >= 0.0) {
+        return Err(Failure::Usage(format!(
+            "--checkpoint-every = {} must be a number of seconds >= 0",
+            a.checkpoint_every
+        )));
+    }
     let opt = SweepOptions {
         jobs: match a.jobs {
             Some(0) => return Err(Failure::Usage("--jobs must be at least 1".into())),
@@ -453,12 +483,21 @@ pub fn command(a: &SweepArgs) -> Result<(), Failure> {
             None => (1, 1),
         },
         quiet: a.quiet,
+        checkpoint_every: (a.checkpoint_every > 0.0)
+            .then(|| Duration::from_secs_f64(a.checkpoint_every)),
+        checkpoint_every_steps: a.checkpoint_every_steps,
     };
+    crate::stop::install()?;
     let r = execute(&spec, &base, &a.out, &opt)?;
     println!(
-        "{}: ran {} points, skipped {} already finished; {} of {} grid points are in {}{}{}",
+        "{}: ran {} points{}, skipped {} already finished; {} of {} grid points are in {}{}{}",
         spec.name,
         r.ran,
+        if r.resumed > 0 {
+            format!(" ({} continued from checkpoints)", r.resumed)
+        } else {
+            String::new()
+        },
         r.skipped,
         r.present,
         r.total,
@@ -541,12 +580,52 @@ fn is_finished(dir: &Path, key: &str) -> bool {
     read_json::<PointResult>(&point_path(dir, key)).is_ok()
 }
 
-/// Collects what a sweep point keeps: Phi every second and the final particles.
+/// The folder of a running point's checkpoint.
+fn checkpoint_dir(dir: &Path, key: &str) -> PathBuf {
+    dir.join("checkpoints").join(key)
+}
+
+/// The Phi series a point's checkpoint covers, beside it.
+const SERIES: &str = "phi_series.csv";
+
+/// `phi_series.csv`: `t_s,phi`, every value in Rust's shortest text that reads back to
+/// the same bits.
+fn series_csv(series: &[[f64; 2]]) -> String {
+    let mut out = String::from("t_s,phi\n");
+    for [t, phi] in series {
+        out.push_str(&format!("{t},{phi}\n"));
+    }
+    out
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h = Fnv1a::new();
+    h.bytes(bytes);
+    h.finish()
+}
+
+/// When and where a running point saves its checkpoints (the schedule of `run`'s).
+struct Saving {
+    dir: PathBuf,
+    key: String,
+    dt: f64,
+    arguments: Json,
+    every: Option<Duration>,
+    every_steps: Option<u64>,
+    /// The step and the time of the last checkpoint (or of the start).
+    last: (u64, Instant),
+    /// The step of the last look at the clock.
+    last_clock: u64,
+}
+
+/// Collects what a sweep point keeps: Phi every second and the final particles; saves
+/// its checkpoints.
 struct PointObserver {
     every: u64,
     series: Vec<[f64; 2]>,
     end: u64,
     state: Option<Vec<Particle>>,
+    saving: Saving,
 }
 
 impl Observer for PointObserver {
@@ -562,28 +641,193 @@ impl Observer for PointObserver {
         self.state = Some(particles.to_vec());
         Ok(())
     }
+    fn start(&mut self, from: Option<&Saved>) -> Result<(), Failure> {
+        if let Some(saved) = from {
+            self.saving.last = (saved.step, Instant::now());
+            self.saving.last_clock = saved.step;
+        }
+        Ok(())
+    }
+    fn checkpoint_due(&mut self, step: u64) -> bool {
+        let s = &mut self.saving;
+        if crate::stop::requested().is_some() {
+            return true;
+        }
+        let (at, when) = s.last;
+        if s.every_steps.is_some_and(|k| step >= at + k) {
+            return true;
+        }
+        match s.every {
+            Some(every) if step >= s.last_clock + 64 => {
+                s.last_clock = step;
+                when.elapsed() >= every
+            }
+            _ => false,
+        }
+    }
+    fn checkpoint(&mut self, saved: &Saved) -> Result<(), Failure> {
+        let s = &mut self.saving;
+        // The series first: a kill between the two leaves the previous checkpoint, which
+        // covers the start of the new series.
+        let csv = series_csv(&self.series);
+        let c = Checkpoint {
+            shaketray: env!("CARGO_PKG_VERSION").into(),
+            arguments: s.arguments.clone(),
+            saved: saved.clone(),
+            series: SeriesMark {
+                bytes: csv.len() as u64,
+                fnv1a: fnv1a(csv.as_bytes()),
+            },
+            snapshots: Vec::new(),
+        };
+        let write = || -> Result<(), Failure> {
+            write_atomic(&s.dir.join(SERIES), csv.as_bytes())?;
+            checkpoint::write(&s.dir, &c, s.dt)
+        };
+        // Once more if another process removed the empty checkpoints/ folder meanwhile.
+        write().or_else(|_| write())?;
+        s.last = (saved.step, Instant::now());
+        s.last_clock = saved.step;
+        if let Some(signal) = crate::stop::requested() {
+            return Err(Failure::Stopped {
+                signal,
+                message: format!(
+                    "{} at t = {} s (step {})",
+                    s.key,
+                    fmt_t(saved.step as f64 * s.dt),
+                    saved.step
+                ),
+            });
+        }
+        Ok(())
+    }
 }
 
+fn fmt_t(t: f64) -> String {
+    crate::plot::fmt_num((t * 1000.0).round() / 1000.0)
+}
+
+/// A point's checkpoint and the Phi series it covers.
+type PointCheckpoint = (Checkpoint, Vec<[f64; 2]>);
+
+/// The checkpoint a point continues from, checked as `run --resume` checks its own
+/// (checksum, version, arguments, the series it covers), and that series; None when there
+/// is none. Nothing is changed when it is refused.
+fn point_checkpoint(
+    ckdir: &Path,
+    key: &str,
+    arguments: &Json,
+) -> Result<Option<PointCheckpoint>, Failure> {
+    let refuse = |why: String| {
+        Failure::Io(format!(
+            "cannot continue point {key}: {why}; nothing was changed (delete {} to run the \
+             point from t = 0)",
+            ckdir.display()
+        ))
+    };
+    let Some(c) = checkpoint::read(ckdir).map_err(|e| refuse(e.to_string()))? else {
+        return Ok(None);
+    };
+    let version = env!("CARGO_PKG_VERSION");
+    if c.shaketray != version {
+        return Err(Failure::Usage(format!(
+            "cannot continue point {key}: {} was written by shaketray {}, this is {version} \
+             (delete {} to run the point from t = 0)",
+            checkpoint::path(ckdir).display(),
+            c.shaketray,
+            ckdir.display()
+        )));
+    }
+    let diff = checkpoint::differences(&c.arguments, arguments);
+    if !diff.is_empty() || c.arguments != *arguments || !c.snapshots.is_empty() {
+        return Err(Failure::Usage(format!(
+            "cannot continue point {key}: {} was written for another setup: {} (delete {} \
+             to run the point from t = 0)",
+            checkpoint::path(ckdir).display(),
+            if diff.is_empty() {
+                "(the setups differ)".into()
+            } else {
+                diff.join(", ")
+            },
+            ckdir.display()
+        )));
+    }
+    let path = ckdir.join(SERIES);
+    let bytes = std::fs::read(&path)
+        .map_err(|e| refuse(format!("{} cannot be read ({e})", path.display())))?;
+    let head = usize::try_from(c.series.bytes)
+        .ok()
+        .and_then(|n| bytes.get(..n))
+        .filter(|h| fnv1a(h) == c.series.fnv1a)
+        .ok_or_else(|| {
+            refuse(format!(
+                "{} no longer starts with the series the checkpoint covers",
+                path.display()
+            ))
+        })?;
+    let text =
+        std::str::from_utf8(head).map_err(|_| refuse(format!("{} is not text", path.display())))?;
+    let mut series = Vec::new();
+    for line in text.lines().skip(1) {
+        let pair = line
+            .split_once(',')
+            .and_then(|(t, p)| Some([t.parse().ok()?, p.parse().ok()?]))
+            .ok_or_else(|| refuse(format!("{}: bad line '{line}'", path.display())))?;
+        series.push(pair);
+    }
+    Ok(Some((c, series)))
+}
+
+/// Run one point, from its checkpoint in `checkpoints/<key>/` if it has one. Returns the
+/// result, the wall time of every segment, and whether it continued a checkpoint.
 fn run_point(
     spec: &GridSpec,
     dir: &Path,
     key: &str,
     values: &[f64],
     setup: &Setup,
-) -> Result<(PointResult, f64), Failure> {
+    opt: &SweepOptions,
+) -> Result<(PointResult, f64, bool), Failure> {
     let start = Instant::now();
-    let mut obs = PointObserver {
-        every: ((1.0 / setup.dt).round() as u64).max(1),
-        series: Vec::new(),
-        end: setup.end_step(),
-        state: None,
-    };
     let snaps = if spec.save_states {
         vec![setup.t_end]
     } else {
         vec![]
     };
-    let outcome = simulate(setup, &snaps, &mut obs);
+    let ckdir = checkpoint_dir(dir, key);
+    let arguments = checkpoint::arguments(setup, &snaps, &[]);
+    let from = point_checkpoint(&ckdir, key, &arguments)?;
+    if let Some((c, _)) = &from {
+        eprintln!(
+            "resuming {key} from its checkpoint at t = {} s (step {} of {})",
+            fmt_t(c.saved.step as f64 * setup.dt),
+            c.saved.step,
+            setup.end_step()
+        );
+    }
+    let resumed = from.is_some();
+    let (saved, series) = match from {
+        Some((c, series)) => (Some(c.saved), series),
+        None => (None, Vec::new()),
+    };
+    let earlier = saved.as_ref().map_or(0.0, |s| s.wall_time_s);
+    let mut obs = PointObserver {
+        every: ((1.0 / setup.dt).round() as u64).max(1),
+        series,
+        end: setup.end_step(),
+        state: None,
+        saving: Saving {
+            dir: ckdir,
+            key: key.into(),
+            dt: setup.dt,
+            arguments,
+            every: opt.checkpoint_every,
+            every_steps: opt.checkpoint_every_steps,
+            last: (0, Instant::now()),
+            last_clock: 0,
+        },
+    };
+    let outcome = simulate_from(setup, &snaps, &mut obs, saved.as_ref());
     let point: BTreeMap<String, f64> = spec
         .axes
         .iter()
@@ -623,7 +867,7 @@ fn run_point(
         }
         Err(other) => return Err(other),
     }
-    Ok((r, start.elapsed().as_secs_f64()))
+    Ok((r, earlier + start.elapsed().as_secs_f64(), resumed))
 }
 
 #[derive(Serialize)]
@@ -637,8 +881,25 @@ enum Message {
         index: usize,
         result: Box<PointResult>,
         wall: f64,
+        resumed: bool,
     },
+    /// A signal stopped the point after it saved its checkpoint: where.
+    Stopped(String),
     Failed(Failure),
+}
+
+/// Remove a finished point's checkpoint folder (one a killed sweep left behind after
+/// writing the point file, or the point's own).
+fn remove_checkpoint(dir: &Path, key: &str) -> Result<(), Failure> {
+    let ckdir = checkpoint_dir(dir, key);
+    match std::fs::remove_dir_all(&ckdir) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Failure::Io(format!(
+            "cannot remove {}: {e}",
+            ckdir.display()
+        ))),
+    }
 }
 
 /// Run the points of `spec` on `base` into `dir` that this shard owns and that are not
@@ -667,6 +928,11 @@ pub fn execute(
         .copied()
         .filter(|&i| !is_finished(dir, &setups[i].0))
         .collect();
+    for &i in &mine {
+        if !todo.contains(&i) {
+            remove_checkpoint(dir, &setups[i].0)?;
+        }
+    }
     let mut report = SweepReport {
         skipped: mine.len() - todo.len(),
         total: spec.points.len(),
@@ -674,13 +940,22 @@ pub fn execute(
     };
     let style = Style::detect(opt.quiet);
     if style != Style::Quiet {
+        let with_checkpoint = todo
+            .iter()
+            .filter(|&&i| checkpoint::path(&checkpoint_dir(dir, &setups[i].0)).exists())
+            .count();
         eprintln!(
-            "{}: {} points in the grid, {} in shard {k}/{n}, {} already finished, {} to run on {} workers",
+            "{}: {} points in the grid, {} in shard {k}/{n}, {} already finished, {} to run{} on {} workers",
             spec.name,
             spec.points.len(),
             mine.len(),
             report.skipped,
             todo.len(),
+            if with_checkpoint > 0 {
+                format!(" ({with_checkpoint} from their checkpoints)")
+            } else {
+                String::new()
+            },
             opt.jobs.min(todo.len().max(1))
         );
     }
@@ -689,19 +964,21 @@ pub fn execute(
     let start = Instant::now();
     let (tx, rx) = mpsc::channel::<Message>();
     let mut failure = None;
+    let mut stopped = Vec::new();
     std::thread::scope(|scope| {
         for _ in 0..opt.jobs.min(todo.len()) {
             let tx = tx.clone();
             let (next, stop, todo, setups) = (&next, &stop, &todo, &setups);
             scope.spawn(move || loop {
-                if stop.load(Ordering::Relaxed) {
+                // After a signal no new point starts.
+                if stop.load(Ordering::Relaxed) || crate::stop::requested().is_some() {
                     break;
                 }
                 let j = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&i) = todo.get(j) else { break };
                 let (key, setup) = &setups[i];
-                let msg = match run_point(spec, dir, key, &spec.points[i], setup) {
-                    Ok((result, wall)) => {
+                let msg = match run_point(spec, dir, key, &spec.points[i], setup, opt) {
+                    Ok((result, wall, resumed)) => {
                         let steps = result.results.as_ref().map_or(0, |r| r.steps);
                         let written = write_atomic(&point_path(dir, key), &json_bytes(&result))
                             .and_then(|()| {
@@ -712,18 +989,26 @@ pub fn execute(
                                         steps_per_second: steps as f64 / wall.max(1e-9),
                                     },
                                 )
-                            });
+                            })
+                            // The point file is final: its checkpoint is no longer needed.
+                            .and_then(|()| remove_checkpoint(dir, key));
                         match written {
                             Ok(()) => Message::Done {
                                 index: i,
                                 result: Box::new(result),
                                 wall,
+                                resumed,
                             },
                             Err(e) => Message::Failed(e),
                         }
                     }
+                    Err(Failure::Stopped { message, .. }) => Message::Stopped(message),
                     Err(e) => Message::Failed(e),
                 };
+                if matches!(msg, Message::Failed(_)) {
+                    // No worker starts another point (this one included).
+                    stop.store(true, Ordering::Relaxed);
+                }
                 if tx.send(msg).is_err() {
                     break;
                 }
@@ -737,9 +1022,11 @@ pub fn execute(
                     index,
                     result,
                     wall,
+                    resumed,
                 } => {
                     done += 1;
                     report.ran += 1;
+                    report.resumed += usize::from(resumed);
                     match result.status.as_str() {
                         "does_not_fit" => report.does_not_fit += 1,
                         "error" => report.errors += 1,
@@ -758,6 +1045,7 @@ pub fn execute(
                         );
                     }
                 }
+                Message::Stopped(at) => stopped.push(at),
                 Message::Failed(e) => {
                     stop.store(true, Ordering::Relaxed);
                     failure.get_or_insert(e);
@@ -765,11 +1053,33 @@ pub fn execute(
             }
         }
     });
+    // No longer needed once empty (another shard may still be filling it: then it stays).
+    let _ = std::fs::remove_dir(dir.join("checkpoints"));
     if let Some(e) = failure {
         return Err(e);
     }
     let keys: Vec<&str> = setups.iter().map(|(k, _)| k.as_str()).collect();
     report.present = write_results_csv(dir, spec, &keys)?;
+    if let Some(signal) = crate::stop::requested() {
+        if report.ran < todo.len() {
+            return Err(Failure::Stopped {
+                signal,
+                message: format!(
+                    "{}: {} point{} in flight saved {} checkpoint{} in {} ({}); {} of {} grid \
+                     points are finished: run the same command again to continue",
+                    crate::stop::name(signal),
+                    stopped.len(),
+                    if stopped.len() == 1 { "" } else { "s" },
+                    if stopped.len() == 1 { "its" } else { "their" },
+                    if stopped.len() == 1 { "" } else { "s" },
+                    dir.join("checkpoints").display(),
+                    stopped.join(", "),
+                    report.present,
+                    report.total
+                ),
+            });
+        }
+    }
     Ok(report)
 }
 

@@ -83,27 +83,18 @@ fn everything(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 }
 
 /// summary.json without what may differ between an interrupted and an uninterrupted run:
-/// the timings, and the neighbour-list work counters (each resume rebuilds the list once,
-/// which moves the later rebuilds; the state does not depend on them).
+/// the timings. (The neighbour-list work counters agree too: a checkpoint holds where the
+/// list was built, and a resume builds it there.)
 fn summary_without_timing(dir: &Path) -> Value {
     let mut s: Value =
         serde_json::from_slice(&fs::read(dir.join("summary.json")).unwrap()).unwrap();
     let o = s.as_object_mut().unwrap();
     assert!(o.remove("performance").is_some());
-    let counters = o["counters"].as_object_mut().unwrap();
-    for k in ["listed_pairs", "neighbour_builds", "neighbour_fallbacks"] {
-        assert!(counters.remove(k).is_some(), "{k}");
-    }
-    assert!(o["results"]
-        .as_object_mut()
-        .unwrap()
-        .remove("neighbour_builds")
-        .is_some());
     s
 }
 
 /// `other` holds the files of `whole`, byte for byte, and the same summary but for
-/// timings and list counters; `context` goes into every failure.
+/// timings; `context` goes into every failure.
 fn assert_same_outputs(whole: &Path, other: &Path, context: &str) {
     let (a, b) = (files(whole), files(other));
     assert_eq!(
