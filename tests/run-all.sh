@@ -37,4 +37,7 @@ bash tests/web.sh browser
 step "installs: C through pkg-config and CMake (scripts/install.sh)"
 bash tests/install.sh
 
+step "Slurm: a job array of docs/slurm-sweep.sh, SIGTERM mid-point and requeue; GNU parallel"
+bash tests/slurm.sh
+
 step "all tests passed"
