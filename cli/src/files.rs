@@ -104,3 +104,44 @@ pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Failure> {
     }
     Ok((header, rows))
 }
+
+/// A sweep's `results.csv` as JSON text: `{"grid", "folder", the counts, "points": [one
+/// object per row, keyed by the CSV's header]}`. Empty fields are null, integers and other
+/// numbers are numbers, the rest (status, state hash) strings.
+pub fn results_json(dir: &Path, grid: &str, counts: &[(&str, usize)]) -> Result<String, Failure> {
+    let path = dir.join("results.csv");
+    let text = fs::read_to_string(&path)
+        .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let value = |f: &str| -> serde_json::Value {
+        if f.is_empty() {
+            serde_json::Value::Null
+        } else if let Ok(i) = f.parse::<i64>() {
+            i.into()
+        } else if let Some(x) = f.parse::<f64>().ok().filter(|x| x.is_finite()) {
+            x.into()
+        } else {
+            f.into()
+        }
+    };
+    let points: Vec<serde_json::Value> = lines
+        .filter(|l| !l.is_empty())
+        .map(|l| {
+            let row: serde_json::Map<String, serde_json::Value> = header
+                .iter()
+                .zip(l.split(','))
+                .map(|(k, f)| (k.to_string(), value(f)))
+                .collect();
+            row.into()
+        })
+        .collect();
+    let mut out = serde_json::Map::new();
+    out.insert("grid".into(), grid.into());
+    out.insert("folder".into(), dir.display().to_string().into());
+    for (k, n) in counts {
+        out.insert((*k).into(), (*n).into());
+    }
+    out.insert("points".into(), points.into());
+    Ok(String::from_utf8_lossy(&json_bytes(&out)).into_owned())
+}

@@ -8,9 +8,15 @@
 //! - `merge`: put the points of sharded sweeps run elsewhere into one folder.
 //! - `plot`: heat maps of a sweep, Phi(t) curves with snapshots.
 //! - `paper`: every figure of the paper into one folder.
+//! - `export`: a state as a LAMMPS data file (`run --from-lammps` reads one back).
+//! - `completions`, `man`: shell completions and manual pages.
 
 mod checkpoint;
+mod dump;
+mod export;
 mod files;
+mod lammps;
+mod movie;
 mod paper;
 mod plot;
 mod progress;
@@ -22,7 +28,7 @@ mod sweep;
 
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, Parser, Subcommand};
 
 /// Why a command failed. Each prints as a sentence; the exit code says which kind.
 #[derive(Debug)]
@@ -78,6 +84,57 @@ enum Command {
     Plot(PlotArgs),
     /// Regenerate every figure of the paper (Figs. 1, 2, 3, 4, 6) into one folder.
     Paper(paper::PaperArgs),
+    /// Write a state as a LAMMPS data file: a run's checkpoint, or a fresh placement.
+    Export(export::ExportArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions(CompletionsArgs),
+    /// Print the manual page (roff), or write one per command into a folder.
+    Man(ManArgs),
+}
+
+#[derive(Args, Debug)]
+struct CompletionsArgs {
+    /// The shell
+    shell: clap_complete::Shell,
+}
+
+#[derive(Args, Debug)]
+struct ManArgs {
+    /// Write shaketray.1 and a page per command (shaketray-run.1, ...) into this folder
+    /// instead of printing shaketray.1
+    #[arg(long, value_name = "DIR")]
+    out: Option<std::path::PathBuf>,
+}
+
+fn completions(a: &CompletionsArgs) -> Result<(), Failure> {
+    let mut cmd = Cli::command();
+    clap_complete::generate(a.shell, &mut cmd, "shaketray", &mut std::io::stdout());
+    Ok(())
+}
+
+fn man(a: &ManArgs) -> Result<(), Failure> {
+    let cmd = Cli::command();
+    match &a.out {
+        Some(dir) => {
+            files::create_dir(dir)?;
+            clap_mangen::generate_to(cmd, dir)
+                .map_err(|e| Failure::Io(format!("{}: {e}", dir.display())))?;
+            let mut pages: Vec<String> = std::fs::read_dir(dir)
+                .map_err(|e| Failure::Io(format!("{}: {e}", dir.display())))?
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.ends_with(".1"))
+                .collect();
+            pages.sort();
+            for p in pages {
+                println!("{}", dir.join(p).display());
+            }
+            Ok(())
+        }
+        None => clap_mangen::Man::new(cmd)
+            .render(&mut std::io::stdout())
+            .map_err(|e| Failure::Io(format!("stdout: {e}"))),
+    }
 }
 
 #[derive(Args, Debug)]
@@ -94,6 +151,22 @@ enum PlotCommand {
     Series(run::SeriesArgs),
     /// The final states of a sweep run with --save-states, side by side (Fig. 1).
     States(sweep::StatesArgs),
+    /// movie.gif (and movie.mp4 with ffmpeg) of a run with --dump lammps, one frame per dump.
+    Movie(MovieArgs),
+}
+
+#[derive(Args, Debug)]
+struct MovieArgs {
+    /// Run folder (with summary.json and dump.lammpstrj); the movie is written into it
+    run: std::path::PathBuf,
+}
+
+fn movie(a: &MovieArgs) -> Result<(), Failure> {
+    let summary: run::RunSummary = files::read_json(&a.run.join("summary.json"))?;
+    for f in movie::from_dump(&a.run, &summary.setup)? {
+        println!("{}", a.run.join(f).display());
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -106,8 +179,12 @@ fn main() -> ExitCode {
             PlotCommand::Map(a) => sweep::map_command(&a),
             PlotCommand::Series(a) => run::series_command(&a),
             PlotCommand::States(a) => sweep::states_command(&a),
+            PlotCommand::Movie(a) => movie(&a),
         },
         Command::Paper(a) => paper::command(&a),
+        Command::Export(a) => export::command(&a),
+        Command::Completions(a) => completions(&a),
+        Command::Man(a) => man(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

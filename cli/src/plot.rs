@@ -189,15 +189,7 @@ impl Figure {
             name.push(format!(".{ext}"));
             let path = stem.with_file_name(name);
             let bytes = match format {
-                Format::Png => {
-                    let mut rgb = vec![0u8; (w * h * 3) as usize];
-                    {
-                        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-                        self.draw(&root)?;
-                        root.present().map_err(plot_err)?;
-                    }
-                    encode_png(&rgb, w, h)?
-                }
+                Format::Png => encode_png(&self.rgb()?, w, h)?,
                 Format::Svg => {
                     let mut svg = String::new();
                     {
@@ -215,7 +207,21 @@ impl Figure {
     }
 }
 
-fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, Failure> {
+impl Figure {
+    /// The figure as 8-bit RGB pixels, row by row, of [`Figure::size`].
+    pub fn rgb(&self) -> Result<Vec<u8>, Failure> {
+        let (w, h) = self.size();
+        let mut rgb = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            self.draw(&root)?;
+            root.present().map_err(plot_err)?;
+        }
+        Ok(rgb)
+    }
+}
+
+pub fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, Failure> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w, h);

@@ -17,11 +17,12 @@ use shaketray_kernel::hash::Fnv1a;
 use shaketray_kernel::{Counters, Counts, PlacementReport, Species};
 
 use crate::checkpoint::{self, Checkpoint, SeriesMark};
+use crate::dump::{DumpFormat, Dumps, Tray};
 use crate::files::{create_dir, read_csv, read_json, remove_if_present, write_atomic, write_json};
 use crate::plot::{Curve, Figure, Format, Series, Snapshot};
 use crate::progress::{Progress, Style};
 use crate::setup::Setup;
-use crate::simulate::{simulate_from, Observer, Outcome, Particle, Sample, Saved};
+use crate::simulate::{simulate_plan, Initial, Observer, Outcome, Particle, Plan, Sample, Saved};
 use crate::Failure;
 
 /// Every model parameter of MODEL.md and the run protocol; unset flags take the paper's
@@ -202,6 +203,183 @@ pub struct RunArgs {
     /// at least N steps after the previous one (deterministic; for tests)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub checkpoint_every_steps: Option<u64>,
+    /// Write the particles during the run, every --dump-every: lammps (dump.lammpstrj,
+    /// LAMMPS dump custom), xyz (particles.xyz, extended XYZ), vtk (vtk/frame_*.vtp and
+    /// particles.pvd for ParaView); several, comma-separated or repeated
+    #[arg(long, value_delimiter = ',', value_name = "FORMAT")]
+    pub dump: Vec<DumpFormat>,
+    /// Simulated seconds between dump frames (also at the first and the last step)
+    /// [default: 1]
+    #[arg(long, value_name = "SECONDS")]
+    pub dump_every: Option<f64>,
+    /// Write movie.gif (and movie.mp4 if ffmpeg is on the PATH) of the tray, one frame per
+    /// dump (it dumps lammps for them if --dump does not)
+    #[arg(long)]
+    pub movie: bool,
+    /// Start from this LAMMPS data file, or the last frame of this LAMMPS dump, instead of
+    /// the random placement (2D) or the block (1D): W, the particles and the step come from
+    /// it; types 1 = L, 2 = S
+    #[arg(long, value_name = "FILE")]
+    pub from_lammps: Option<PathBuf>,
+    /// Print summary.json on stdout, and the summary lines on stderr
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What a run writes or starts from beyond the series and the snapshots.
+#[derive(Clone, Debug, Default)]
+pub struct Extras {
+    /// Dump formats (empty: none) and the steps between frames.
+    pub dumps: Vec<DumpFormat>,
+    pub dump_every_steps: u64,
+    pub movie: bool,
+    /// The state to start from, and where it came from.
+    pub initial: Option<(InitialJson, Initial)>,
+}
+
+impl Extras {
+    /// The run's flags, in a setup whose W and counts come from --from-lammps if given.
+    pub fn of(a: &RunArgs, setup: &mut Setup) -> Result<Extras, Failure> {
+        let initial = match &a.from_lammps {
+            Some(file) => Some(from_lammps(&a.model, setup, file)?),
+            None => None,
+        };
+        let mut dumps = a.dump.clone();
+        if a.movie && !dumps.contains(&DumpFormat::Lammps) {
+            dumps.push(DumpFormat::Lammps);
+        }
+        dumps.sort_unstable();
+        dumps.dedup();
+        if a.dump_every.is_some() && dumps.is_empty() {
+            return Err(Failure::Usage(
+                "--dump-every needs --dump FORMAT or --movie".into(),
+            ));
+        }
+        let every = a.dump_every.unwrap_or(1.0);
+        if !(every.is_finite() && every > 0.0) {
+            return Err(Failure::Usage(format!(
+                "--dump-every = {every} must be a positive number of seconds"
+            )));
+        }
+        Ok(Extras {
+            dumps,
+            dump_every_steps: ((every / setup.dt).round() as u64).max(1),
+            movie: a.movie,
+            initial,
+        })
+    }
+
+    fn first_step(&self) -> u64 {
+        self.initial.as_ref().map_or(0, |i| i.1.step)
+    }
+
+    /// What a resume must find the same (none of it for a plain run).
+    fn arguments(&self, args: &mut Value) {
+        let Some(map) = args.as_object_mut() else {
+            return;
+        };
+        if !self.dumps.is_empty() {
+            let names: Vec<&str> = self.dumps.iter().map(|d| d.name()).collect();
+            map.insert("dump".into(), Value::from(names.join(",")));
+            map.insert(
+                "dump_every_steps".into(),
+                Value::from(self.dump_every_steps),
+            );
+        }
+        if self.movie {
+            map.insert("movie".into(), Value::from(true));
+        }
+        if let Some((j, _)) = &self.initial {
+            map.insert(
+                "from_lammps".into(),
+                Value::from(format!("{} (FNV-1a {})", j.file, j.fnv1a)),
+            );
+        }
+    }
+
+    /// Dump frames at steps up to `step` (first, multiples of the interval; `step` is
+    /// before the end).
+    fn frames_up_to(&self, step: u64) -> usize {
+        let (first, k) = (self.first_step(), self.dump_every_steps);
+        if self.dumps.is_empty() || step < first {
+            return 0;
+        }
+        let multiples = |n: u64| n / k + 1; // of k in [0, n]
+        let count = multiples(step) - if first > 0 { multiples(first - 1) } else { 0 };
+        (count + u64::from(!first.is_multiple_of(k))) as usize
+    }
+}
+
+/// Where the initial state of a `--from-lammps` run came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InitialJson {
+    pub file: String,
+    /// "data file" or "dump frame K (the last)".
+    pub source: String,
+    pub step: u64,
+    /// FNV-1a 64 of the file's bytes.
+    pub fnv1a: String,
+}
+
+/// Read `file` for a run of `setup`: W (unless --w says otherwise) and the counts are
+/// set from it.
+fn from_lammps(
+    m: &ModelArgs,
+    setup: &mut Setup,
+    file: &Path,
+) -> Result<(InitialJson, Initial), Failure> {
+    for (flag, given) in [
+        ("--n-l", m.n_l.is_some()),
+        ("--n-s", m.n_s.is_some()),
+        ("--rho-l", m.rho_l.is_some()),
+        ("--rho-s", m.rho_s.is_some()),
+    ] {
+        if given {
+            return Err(Failure::Usage(format!(
+                "--from-lammps takes the particles from {}; drop {flag}",
+                file.display()
+            )));
+        }
+    }
+    let state = crate::lammps::read(file)?;
+    let (w, particles) = crate::lammps::particles(
+        file,
+        &state,
+        setup.dimension,
+        [setup.d_l, setup.d_s],
+        [setup.m_l, setup.m_s],
+    )?;
+    if m.w.is_some_and(|given| given != w) {
+        return Err(Failure::Usage(format!(
+            "{} has a box of side {w} cm, not --w {}; drop --w to take the file's",
+            file.display(),
+            setup.w
+        )));
+    }
+    setup.w = w;
+    let initial = Initial {
+        species: particles.iter().map(|p| p.species).collect(),
+        pos: particles.iter().map(|p| p.pos).collect(),
+        vel: particles.iter().map(|p| p.vel).collect(),
+        step: state.step,
+    };
+    let counts = initial.counts();
+    setup.n_l = Some(counts.large);
+    setup.n_s = Some(counts.small);
+    setup.rho_l = None;
+    setup.rho_s = None;
+    let bytes = fs::read(file).map_err(|e| Failure::Io(format!("{}: {e}", file.display())))?;
+    let mut hash = Fnv1a::new();
+    hash.bytes(&bytes);
+    Ok((
+        InitialJson {
+            file: file.display().to_string(),
+            source: state.what.clone(),
+            step: state.step,
+            fnv1a: format!("{:#018x}", hash.finish()),
+        },
+        initial,
+    ))
 }
 
 /// The numbers a run or a sweep point ends with (no timings: these must not depend on
@@ -306,6 +484,15 @@ pub struct RunSummary {
     /// Data files, relative to the run folder.
     pub series: String,
     pub snapshots: Vec<SnapshotEntry>,
+    /// `--from-lammps`: the file the run started from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_state: Option<InitialJson>,
+    /// `--dump`: the trajectory files (`particles.pvd` lists the `.vtp` frames).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dumps: Vec<String>,
+    /// `--movie`: movie.gif, and movie.mp4 where ffmpeg made one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub movie: Vec<String>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -428,6 +615,8 @@ struct RunWriter<'a> {
     last_clock: u64,
     /// The step this process started from.
     first_step: u64,
+    extras: &'a Extras,
+    dumps: Option<Dumps>,
 }
 
 impl RunWriter<'_> {
@@ -475,6 +664,13 @@ impl Observer for RunWriter<'_> {
         self.series()?.line(&line)
     }
 
+    fn dump(&mut self, step: u64, t: f64, particles: &[Particle]) -> Result<(), Failure> {
+        match &mut self.dumps {
+            Some(d) => d.frame(step, t, particles),
+            None => Ok(()),
+        }
+    }
+
     fn snapshot(&mut self, t: f64, particles: &[Particle]) -> Result<(), Failure> {
         let name = format!("t{t:06.1}");
         let csv = snapshot_csv(particles);
@@ -506,6 +702,22 @@ impl Observer for RunWriter<'_> {
 
     fn start(&mut self, from: Option<&Saved>) -> Result<(), Failure> {
         let io = |e: std::io::Error, p: &Path| Failure::Io(format!("{}: {e}", p.display()));
+        if !self.extras.dumps.is_empty() {
+            let tray = Tray {
+                dimension: self.setup.dimension,
+                w: self.setup.w,
+                d_l: self.setup.d_l,
+                d_s: self.setup.d_s,
+            };
+            let at = from.map(|s| (s.step, self.extras.frames_up_to(s.step)));
+            self.dumps = Some(Dumps::open(
+                self.dir,
+                tray,
+                &self.extras.dumps,
+                self.setup.dt,
+                at,
+            )?);
+        }
         let p = &self.series_path;
         let series = match (from, self.prefix.take()) {
             (Some(saved), Some(prefix)) => {
@@ -561,6 +773,9 @@ impl Observer for RunWriter<'_> {
     }
 
     fn checkpoint(&mut self, saved: &Saved) -> Result<(), Failure> {
+        if let Some(d) = &mut self.dumps {
+            d.sync()?;
+        }
         let series = self.series()?;
         series.sync()?;
         let mark = SeriesMark {
@@ -611,15 +826,18 @@ pub fn snapshot_of(setup: &Setup, particles: &[Particle], title: String) -> Snap
     }
 }
 
-/// species (0 = L, 1 = S), x, y in cm.
+/// species (0 = L, 1 = S), x, y, diameter in cm, v_x, v_y in cm/s.
 pub fn snapshot_csv(particles: &[Particle]) -> String {
-    let mut s = String::from("species,x_cm,y_cm\n");
+    let mut s = String::from("species,x_cm,y_cm,diameter_cm,vx_cm_s,vy_cm_s\n");
     for p in particles {
         s.push_str(&format!(
-            "{},{:.6},{:.6}\n",
+            "{},{:.6},{:.6},{},{:.6},{:.6}\n",
             p.species.index(),
             p.pos[0],
-            p.pos[1]
+            p.pos[1],
+            p.diameter,
+            p.vel[0],
+            p.vel[1]
         ));
     }
     s
@@ -634,20 +852,22 @@ pub fn read_snapshot_csv(path: &Path) -> Result<Vec<Particle>, Failure> {
                 Some(1.0) => Species::Small,
                 _ => return Err(Failure::Io(format!("{}: bad species", path.display()))),
             };
+            let col = |k: usize| r.get(k).copied().filter(|v| v.is_finite());
             Ok(Particle {
                 species,
-                pos: [
-                    r.get(1).copied().unwrap_or(0.0),
-                    r.get(2).copied().unwrap_or(0.0),
-                ],
+                diameter: col(3).unwrap_or(f64::NAN),
+                pos: [col(1).unwrap_or(0.0), col(2).unwrap_or(0.0)],
+                vel: [col(4).unwrap_or(0.0), col(5).unwrap_or(0.0)],
             })
         })
         .collect()
 }
 
-/// The paper's Fig. 4 times and T (2D), or 0, tau and T (1D).
-fn default_snapshots(s: &Setup) -> Vec<f64> {
-    if s.dimension == 1 {
+/// The paper's Fig. 4 times and T (2D), or 0, tau and T (1D); for a run that starts at
+/// step n > 0 (`--from-lammps`), its start and those after it.
+fn default_snapshots(s: &Setup, first_step: u64) -> Vec<f64> {
+    let start = first_step as f64 * s.dt;
+    let mut v = if s.dimension == 1 {
         vec![0.0, s.tau, s.t_end]
     } else {
         let mut v: Vec<f64> = [0.0, 30.0, 60.0, 70.0]
@@ -656,11 +876,17 @@ fn default_snapshots(s: &Setup) -> Vec<f64> {
             .collect();
         v.push(s.t_end);
         v
+    };
+    if first_step > 0 {
+        v.retain(|t| *t > start);
+        v.insert(0, start);
     }
+    v
 }
 
 pub fn command(a: &RunArgs) -> Result<(), Failure> {
-    let setup = a.model.setup(2)?;
+    let mut setup = a.model.setup(2)?;
+    let extras = Extras::of(a, &mut setup)?;
     if !(a.checkpoint_every.is_finite() && a.checkpoint_every >= 0.0) {
         return Err(Failure::Usage(format!(
             "--checkpoint-every = {} must be a number of seconds >= 0",
@@ -677,41 +903,56 @@ pub fn command(a: &RunArgs) -> Result<(), Failure> {
         },
     };
     crate::stop::install()?;
-    let summary = execute_with(
+    let summary = execute_full(
         &setup,
         a.snapshots.clone(),
         &a.out,
         &a.format,
         a.quiet,
         &checkpoints,
+        &extras,
     )?;
+    // With --json, stdout is the summary alone.
+    let say = |line: String| {
+        if a.json {
+            eprintln!("{line}");
+        } else {
+            println!("{line}");
+        }
+    };
     let r = &summary.results;
     if setup.dimension == 2 {
-        println!(
+        say(format!(
             "Phi_av = {:.4} over the last {} s ({} samples), final Phi = {:.4}, state hash {}",
             r.phi_av.unwrap_or(f64::NAN),
             setup.average_over.min(setup.t_end),
             r.phi_av_samples,
             r.phi_final.unwrap_or(f64::NAN),
             r.state_hash
-        );
+        ));
     } else {
-        println!(
+        say(format!(
             "x_ave^L = {} cm, MSD = {} cm^2 over [{}, {}] s, state hash {}",
             r.x_ave_l.map_or("n/a".into(), |v| format!("{v:.4}")),
             r.msd.map_or("n/a".into(), |v| format!("{v:.4}")),
             setup.tau,
             setup.t_end,
             r.state_hash
-        );
+        ));
     }
-    println!(
+    say(format!(
         "{} steps in {:.1} s ({:.0} steps/s); results in {}",
         r.steps,
         summary.performance.wall_time_s,
         summary.performance.steps_per_second,
         a.out.display()
-    );
+    ));
+    if a.json {
+        print!(
+            "{}",
+            String::from_utf8_lossy(&crate::files::json_bytes(&summary))
+        );
+    }
     Ok(())
 }
 
@@ -729,21 +970,51 @@ pub fn execute_with(
     quiet: bool,
     checkpoints: &Checkpointing,
 ) -> Result<RunSummary, Failure> {
+    execute_full(
+        setup,
+        snapshots,
+        dir,
+        formats,
+        quiet,
+        checkpoints,
+        &Extras::default(),
+    )
+}
+
+/// [`execute_with`] with dumps, a movie or an initial state.
+pub fn execute_full(
+    setup: &Setup,
+    snapshots: Option<Vec<f64>>,
+    dir: &Path,
+    formats: &[Format],
+    quiet: bool,
+    checkpoints: &Checkpointing,
+    extras: &Extras,
+) -> Result<RunSummary, Failure> {
     setup.check()?;
     let params = setup.params()?;
     setup.counts(&params)?;
+    let first_step = extras.first_step();
+    if first_step >= setup.end_step() && extras.initial.is_some() {
+        return Err(Failure::Usage(format!(
+            "the initial state is at t = {} s (step {first_step}), not before --t-end {} s",
+            fmt_t(first_step as f64 * setup.dt),
+            setup.t_end
+        )));
+    }
     let series_name = if setup.dimension == 2 {
         "phi.csv"
     } else {
         "line.csv"
     };
     let series_path = dir.join(series_name);
-    let times = snapshots.unwrap_or_else(|| default_snapshots(setup));
+    let times = snapshots.unwrap_or_else(|| default_snapshots(setup, first_step));
     let format_names: Vec<String> = formats
         .iter()
         .map(|f| format!("{f:?}").to_lowercase())
         .collect();
-    let arguments = checkpoint::arguments(setup, &times, &format_names);
+    let mut arguments = checkpoint::arguments(setup, &times, &format_names);
+    extras.arguments(&mut arguments);
     let ckpt_path = checkpoint::path(dir);
 
     let mut from: Option<Checkpoint> = None;
@@ -830,12 +1101,26 @@ pub fn execute_with(
         style,
         checkpoints: checkpoints.clone(),
         arguments,
-        last_checkpoint: (0, Instant::now()),
-        last_clock: 0,
-        first_step: 0,
+        last_checkpoint: (first_step, Instant::now()),
+        last_clock: first_step,
+        first_step,
+        extras,
+        dumps: None,
     };
-    let outcome = simulate_from(setup, &times, &mut w, from.as_ref().map(|c| &c.saved))?;
+    let plan = Plan {
+        snapshot_times: &times,
+        dump_every: (!extras.dumps.is_empty()).then_some(extras.dump_every_steps),
+        initial: extras.initial.as_ref().map(|i| &i.1),
+    };
+    let outcome = simulate_plan(setup, &plan, &mut w, from.as_ref().map(|c| &c.saved))?;
     w.series()?.sync()?;
+    let dumps = w.dumps.as_ref().map(Dumps::files).unwrap_or_default();
+    drop(w.dumps.take());
+    let movie = if extras.movie {
+        crate::movie::from_dump(dir, setup)?
+    } else {
+        Vec::new()
+    };
     let summary = RunSummary {
         shaketray: env!("CARGO_PKG_VERSION").into(),
         setup: setup.clone(),
@@ -846,6 +1131,9 @@ pub fn execute_with(
         performance: Performance::of(&outcome),
         series: series_name.into(),
         snapshots: w.snapshots,
+        initial_state: extras.initial.as_ref().map(|i| i.0.clone()),
+        dumps,
+        movie,
     };
     write_json(&dir.join(SUMMARY), &summary)?;
     checkpoint::remove(dir)?;
@@ -883,7 +1171,23 @@ fn check_arguments(c: &Checkpoint, now: &Value, path: &Path) -> Result<(), Failu
             c.shaketray
         )));
     }
-    let diff = checkpoint::differences(&c.arguments, now);
+    let mut diff = checkpoint::differences(&c.arguments, now);
+    for key in ["dump", "dump_every_steps", "movie", "from_lammps"] {
+        let (was, is) = (c.arguments.get(key), now.get(key));
+        if was != is {
+            let show = |v: Option<&Value>| {
+                v.map_or("unset".to_string(), |v| {
+                    v.to_string().trim_matches('"').to_string()
+                })
+            };
+            diff.push(format!(
+                "--{} {} (now {})",
+                key.replace('_', "-"),
+                show(was),
+                show(is)
+            ));
+        }
+    }
     if !diff.is_empty() || c.arguments != *now {
         return Err(Failure::Usage(format!(
             "cannot resume: {} was written by a run with other arguments: {}; resume with \

@@ -12,18 +12,62 @@
 use std::time::Instant;
 
 use shaketray_kernel::{
-    AgglutinationMeter, Counters, Counts, Params, PlacementOptions, PlacementReport, Species,
-    System,
+    AgglutinationMeter, Counters, Counts, ExplicitState, Params, PlacementOptions, PlacementReport,
+    Species, System,
 };
 
 use crate::setup::Setup;
 use crate::Failure;
 
-/// One particle as drawn in a snapshot (1D: y = 0).
+/// One particle as drawn in a snapshot or written to a dump (1D: y = 0 and v_y = 0).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Particle {
     pub species: Species,
+    /// Diameter, cm (the species').
+    pub diameter: f64,
+    /// Position in [0, W)^2, cm.
     pub pos: [f64; 2],
+    /// Velocity, cm/s.
+    pub vel: [f64; 2],
+}
+
+/// A state to start from instead of the random placement (2D) or the block (1D): read
+/// from a LAMMPS data file or dump frame (`run --from-lammps`). 1D: only `pos[i][0]` and
+/// `vel[i][0]` are used.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Initial {
+    pub species: Vec<Species>,
+    pub pos: Vec<[f64; 2]>,
+    pub vel: Vec<[f64; 2]>,
+    /// Step count n of the state (t = n dt).
+    pub step: u64,
+}
+
+impl Initial {
+    pub fn counts(&self) -> Counts {
+        let large = self
+            .species
+            .iter()
+            .filter(|s| **s == Species::Large)
+            .count();
+        Counts {
+            large,
+            small: self.species.len() - large,
+        }
+    }
+}
+
+/// What a run does besides its samples: snapshots, dumps, and where it starts.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Plan<'a> {
+    /// Snapshot times, s (rounded to steps; times past T, or before the start, are
+    /// ignored).
+    pub snapshot_times: &'a [f64],
+    /// Dump the particles every this many steps (at multiples of it, at the first step
+    /// and at the last).
+    pub dump_every: Option<u64>,
+    /// The state to start from (None: the random placement or the 1D block).
+    pub initial: Option<&'a Initial>,
 }
 
 /// A periodic sample.
@@ -49,6 +93,10 @@ pub trait Observer {
         Ok(())
     }
     fn snapshot(&mut self, _t: f64, _particles: &[Particle]) -> Result<(), Failure> {
+        Ok(())
+    }
+    /// A dump frame (see [`Plan::dump_every`]), after the step's samples and snapshot.
+    fn dump(&mut self, _step: u64, _t: f64, _particles: &[Particle]) -> Result<(), Failure> {
         Ok(())
     }
     fn progress(&mut self, _step: u64, _end: u64) {}
@@ -159,15 +207,32 @@ pub fn simulate_from(
     observer: &mut dyn Observer,
     from: Option<&Saved>,
 ) -> Result<Outcome, Failure> {
+    let plan = Plan {
+        snapshot_times,
+        ..Plan::default()
+    };
+    simulate_plan(setup, &plan, observer, from)
+}
+
+/// [`simulate_from`] with dumps and a given initial state.
+pub fn simulate_plan(
+    setup: &Setup,
+    plan: &Plan<'_>,
+    observer: &mut dyn Observer,
+    from: Option<&Saved>,
+) -> Result<Outcome, Failure> {
     setup.check()?;
     let params = setup.params()?;
-    let counts = setup.counts(&params)?;
+    let counts = match plan.initial {
+        Some(i) => i.counts(),
+        None => setup.counts(&params)?,
+    };
     let total = counts.total();
     let run = Run {
         setup,
         params: &params,
         counts,
-        snapshot_times,
+        plan,
         from,
     };
     if setup.dimension == 2 {
@@ -183,14 +248,97 @@ pub fn simulate_from(
     }
 }
 
+/// The state a run of `setup` starts from (the 2D placement, the 1D block), or, given a
+/// kernel snapshot of such a run, the state it holds: (step, particles).
+pub fn state_of(setup: &Setup, snapshot: Option<&[u8]>) -> Result<(u64, Vec<Particle>), Failure> {
+    setup.check()?;
+    let params = setup.params()?;
+    let counts = setup.counts(&params)?;
+    fn get<const D: usize, const N: usize, const G: usize, const P: usize>(
+        setup: &Setup,
+        params: &Params,
+        counts: Counts,
+        snapshot: Option<&[u8]>,
+    ) -> Result<(u64, Vec<Particle>), Failure> {
+        let mut sys = zeroed_system::<D, N, G, P>();
+        match snapshot {
+            Some(bytes) => sys
+                .restore_snapshot(bytes)
+                .map_err(|e| Failure::Io(format!("the checkpoint's kernel snapshot: {e}")))?,
+            None if D == 2 => {
+                sys.init_random(params, counts, setup.seed, &PlacementOptions::default())
+                    .map_err(Failure::Kernel)?;
+            }
+            None => sys.init_block(params, counts).map_err(Failure::Kernel)?,
+        }
+        Ok((sys.step_count(), particles_of(&*sys)))
+    }
+    let total = counts.total();
+    if setup.dimension == 2 {
+        if total <= 8192 {
+            get::<2, 8192, 8192, 65536>(setup, &params, counts, snapshot)
+        } else {
+            get::<2, 65536, 65536, 524288>(setup, &params, counts, snapshot)
+        }
+    } else if total <= 256 {
+        get::<1, 256, 256, 2048>(setup, &params, counts, snapshot)
+    } else {
+        get::<1, 4096, 4096, 32768>(setup, &params, counts, snapshot)
+    }
+}
+
 /// What both run loops start from.
 #[derive(Clone, Copy)]
 struct Run<'a> {
     setup: &'a Setup,
     params: &'a Params,
     counts: Counts,
-    snapshot_times: &'a [f64],
+    plan: &'a Plan<'a>,
     from: Option<&'a Saved>,
+}
+
+impl Run<'_> {
+    fn first_step(&self) -> u64 {
+        self.plan.initial.map_or(0, |i| i.step)
+    }
+
+    fn run_loop(&self) -> Result<RunLoop, Failure> {
+        let first = self.first_step();
+        if first >= self.setup.end_step() && self.plan.initial.is_some() {
+            return Err(Failure::Usage(format!(
+                "the initial state is at step {first} (t = {} s), not before the end of the \
+                 run (--t-end {} s)",
+                first as f64 * self.setup.dt,
+                self.setup.t_end
+            )));
+        }
+        Ok(RunLoop::new(self.setup, self.plan, first))
+    }
+}
+
+/// Load an initial state into a system.
+fn load<const D: usize, const N: usize, const G: usize, const P: usize>(
+    sys: &mut System<D, N, G, P>,
+    params: &Params,
+    initial: &Initial,
+) -> Result<(), Failure> {
+    let pos: Vec<[f64; D]> = initial
+        .pos
+        .iter()
+        .map(|p| core::array::from_fn(|a| p[a]))
+        .collect();
+    let vel: Vec<[f64; D]> = initial
+        .vel
+        .iter()
+        .map(|v| core::array::from_fn(|a| v[a]))
+        .collect();
+    let state = ExplicitState {
+        species: &initial.species,
+        positions: &pos,
+        velocities: &vel,
+        step: initial.step,
+    };
+    sys.init_explicit(params, &state).map_err(Failure::Kernel)
 }
 
 /// Why a checkpoint cannot continue this run (its checksum was fine, so a bug or a
@@ -289,8 +437,11 @@ fn zeroed_system<const D: usize, const N: usize, const G: usize, const P: usize>
 
 /// The event schedule and the accumulators of one run.
 struct RunLoop {
+    /// The first step (0, or that of the initial state) and the last.
+    first: u64,
     end: u64,
     sample_every: u64,
+    dump_every: Option<u64>,
     snapshots: Vec<u64>,
     next_snapshot: usize,
     /// Phi_av takes samples with step + window > end.
@@ -301,19 +452,22 @@ struct RunLoop {
 }
 
 impl RunLoop {
-    fn new(setup: &Setup, snapshot_times: &[f64]) -> RunLoop {
+    fn new(setup: &Setup, plan: &Plan<'_>, first: u64) -> RunLoop {
         let end = setup.end_step();
-        let mut snapshots: Vec<u64> = snapshot_times
+        let mut snapshots: Vec<u64> = plan
+            .snapshot_times
             .iter()
             .filter(|t| t.is_finite() && **t >= 0.0)
             .map(|t| (t / setup.dt).round() as u64)
-            .filter(|&n| n <= end)
+            .filter(|&n| n >= first && n <= end)
             .collect();
         snapshots.sort_unstable();
         snapshots.dedup();
         RunLoop {
+            first,
             end,
             sample_every: ((setup.sample_every / setup.dt).round() as u64).max(1),
+            dump_every: plan.dump_every.map(|k| k.max(1)),
             snapshots,
             next_snapshot: 0,
             average_window: (setup.average_over / setup.dt).round() as u64,
@@ -331,7 +485,13 @@ impl RunLoop {
             .get(self.next_snapshot)
             .copied()
             .unwrap_or(u64::MAX);
-        sample.min(snap).min(self.end)
+        let dump = self.dump_every.map_or(u64::MAX, |k| (n / k + 1) * k);
+        sample.min(snap).min(dump).min(self.end)
+    }
+
+    fn is_dump(&self, n: u64) -> bool {
+        self.dump_every
+            .is_some_and(|k| n.is_multiple_of(k) || n == self.end || n == self.first)
     }
 
     fn is_sample(&self, n: u64) -> bool {
@@ -384,9 +544,13 @@ fn particles_of<const D: usize, const N: usize, const G: usize, const P: usize>(
     (0..sys.len())
         .map(|i| {
             let p = sys.position(i);
+            let v = sys.velocity(i);
+            let species = sys.species(i);
             Particle {
-                species: sys.species(i),
+                species,
+                diameter: sys.params().species[species.index()].diameter,
                 pos: [p[0], if D == 2 { p[D - 1] } else { 0.0 }],
+                vel: [v[0], if D == 2 { v[D - 1] } else { 0.0 }],
             }
         })
         .collect()
@@ -507,8 +671,16 @@ fn drive<const D: usize, const N: usize, const G: usize, const P: usize>(
     loop {
         if observe {
             what.observe(sys, lp, observer, n)?;
-            if lp.take_snapshot(n) {
-                observer.snapshot(sys.time(), &particles_of(&*sys))?;
+            let snapshot = lp.take_snapshot(n);
+            let dump = lp.is_dump(n);
+            if snapshot || dump {
+                let particles = particles_of(&*sys);
+                if snapshot {
+                    observer.snapshot(sys.time(), &particles)?;
+                }
+                if dump {
+                    observer.dump(n, sys.time(), &particles)?;
+                }
             }
         }
         observe = true;
@@ -532,14 +704,19 @@ fn run_2d<const N: usize, const G: usize, const P: usize>(
     let start = Instant::now();
     let setup = run.setup;
     let mut sys = zeroed_system::<2, N, G, P>();
-    let mut lp = RunLoop::new(setup, run.snapshot_times);
-    let report = match run.from {
-        Some(saved) => {
+    let mut lp = run.run_loop()?;
+    let report = match (run.from, run.plan.initial) {
+        (Some(saved), _) => {
             restore(&mut *sys, &run, saved)?;
             lp.resume(saved)?;
             saved.placement
         }
-        None => {
+        (None, Some(initial)) => {
+            load(&mut *sys, run.params, initial)?;
+            observer.placed(run.counts, None);
+            None
+        }
+        (None, None) => {
             let report = sys
                 .init_random(
                     run.params,
@@ -586,7 +763,7 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
     let setup = run.setup;
     let counts = run.counts;
     let mut sys = zeroed_system::<1, N, G, P>();
-    let mut lp = RunLoop::new(setup, run.snapshot_times);
+    let mut lp = run.run_loop()?;
     let meter = match run.from {
         Some(saved) => {
             restore(&mut *sys, &run, saved)?;
@@ -595,8 +772,12 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
                 .map_err(|e| refused(format!("1D meter: {e}")))?
         }
         None => {
-            sys.init_block(run.params, counts)
-                .map_err(Failure::Kernel)?;
+            match run.plan.initial {
+                Some(initial) => load(&mut *sys, run.params, initial)?,
+                None => sys
+                    .init_block(run.params, counts)
+                    .map_err(Failure::Kernel)?,
+            }
             observer.placed(counts, None);
             AgglutinationMeter::<L>::new(setup.tau, setup.t_end, setup.dt)
                 .map_err(Failure::Kernel)?

@@ -96,6 +96,10 @@ pub struct SweepArgs {
     /// least N steps after its previous one (deterministic; for tests)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub checkpoint_every_steps: Option<u64>,
+    /// Print the results table (results.csv) as JSON on stdout, and the summary line on
+    /// stderr
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// A grid: named axes and the points (one value per axis) in grid order.
@@ -489,7 +493,7 @@ pub fn command(a: &SweepArgs) -> Result<(), Failure> {
     };
     crate::stop::install()?;
     let r = execute(&spec, &base, &a.out, &opt)?;
-    println!(
+    let line = format!(
         "{}: ran {} points{}, skipped {} already finished; {} of {} grid points are in {}{}{}",
         spec.name,
         r.ran,
@@ -519,6 +523,22 @@ pub fn command(a: &SweepArgs) -> Result<(), Failure> {
             String::new()
         },
     );
+    if a.json {
+        eprintln!("{line}");
+        let counts = [
+            ("ran", r.ran),
+            ("resumed", r.resumed),
+            ("skipped", r.skipped),
+            ("present", r.present),
+            ("total", r.total),
+        ];
+        print!(
+            "{}",
+            crate::files::results_json(&a.out, &spec.name, &counts)?
+        );
+    } else {
+        println!("{line}");
+    }
     Ok(())
 }
 

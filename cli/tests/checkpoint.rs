@@ -290,6 +290,16 @@ fn a_killed_1d_run_resumes_to_the_uninterrupted_result() {
     );
 }
 
+#[test]
+fn a_killed_run_with_dumps_resumes_to_the_uninterrupted_dumps() {
+    // The dump files are cut back to the checkpoint's frames and continued: byte for byte
+    // those of the run never interrupted (the .vtp frames and the .pvd too). A frame every
+    // 500 steps, a checkpoint every 1500: a kill finds frames past the last checkpoint.
+    let mut base = SMALL_2D.to_vec();
+    base.extend(["--dump", "lammps,xyz,vtk", "--dump-every", "0.05"]);
+    killed_and_resumed_equals_whole("dumps", &base, "1500");
+}
+
 /// Start `args`, and kill it as soon as it has written a checkpoint.
 fn kill_after_first_checkpoint(args: &[String], dir: &Path) {
     let mut child = Command::new(BIN)

@@ -385,7 +385,7 @@ fn an_explicit_point_list_saves_states_and_draws_them() {
         o,
     ]);
     let state = fs::read_to_string(out.join("states/rho_l=0.3_rho_s=0.25.csv")).unwrap();
-    assert!(state.starts_with("species,x_cm,y_cm\n"));
+    assert!(state.starts_with("species,x_cm,y_cm,diameter_cm,vx_cm_s,vy_cm_s\n"));
     assert_eq!(state.lines().count(), 1 + 24 + 81);
     ok(&["plot", "states", o, "--format", "png"]);
     assert!(is_png(&out.join("states.png")));
