@@ -40,4 +40,7 @@ bash tests/install.sh
 step "Slurm: a job array of docs/slurm-sweep.sh, SIGTERM mid-point and requeue; GNU parallel"
 bash tests/slurm.sh
 
+step "files for OVITO, ASE, ParaView and LAMMPS: the real readers, a state through LAMMPS"
+bash tests/readers/run.sh
+
 step "all tests passed"
