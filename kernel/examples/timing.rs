@@ -171,7 +171,9 @@ fn write_data(sys: &Big, path: &str, header: &str) {
     writeln!(out, "\nVelocities\n").unwrap();
     for i in 0..sys.len() {
         let [vx, vy] = sys.velocity(i);
-        writeln!(out, "{} {vx} {vy} 0 0 0 0", i + 1).unwrap();
+        // With an exponent: a tiny velocity in plain notation is hundreds of digits long,
+        // which LAMMPS's read_data does not survive (it crashes on 5e-324 written out).
+        writeln!(out, "{} {vx:e} {vy:e} 0 0 0 0", i + 1).unwrap();
     }
 }
 
