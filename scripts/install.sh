@@ -32,10 +32,10 @@ usage() { echo "usage: bash scripts/install.sh PREFIX   (an absolute or relative
     echo "scripts/install.sh installs ELF shared libraries (Linux); elsewhere use cargo cinstall" >&2
     exit 1
 }
-mkdir -p "${DESTDIR:-}$1"
 if [ -n "${DESTDIR:-}" ]; then
     case "$1" in /*) prefix=$1 ;; *) echo "with DESTDIR, PREFIX must be absolute" >&2; exit 2 ;; esac
 else
+    mkdir -p "$1"
     prefix=$(cd "$1" && pwd)
 fi
 dest=${DESTDIR:-}$prefix
