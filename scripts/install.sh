@@ -24,9 +24,7 @@
 # libshaketray.so.0.1 that nothing creates there, and the programs linked against
 # target/release (ffi/tests/callers.sh, the README's flags) would no longer start.
 set -euo pipefail
-cd "$(dirname "$0")/.."
-
-usage() { echo "usage: bash scripts/install.sh PREFIX   (an absolute or relative folder)" >&2; exit 2; }
+usage() { echo "usage: bash scripts/install.sh PREFIX   (a folder, absolute or relative to here)" >&2; exit 2; }
 [ $# = 1 ] && [ -n "$1" ] || usage
 [ "$(uname -s)" = Linux ] || {
     echo "scripts/install.sh installs ELF shared libraries (Linux); elsewhere use cargo cinstall" >&2
@@ -40,6 +38,8 @@ else
 fi
 dest=${DESTDIR:-}$prefix
 CARGO=${CARGO:-cargo}
+# PREFIX is relative to where the script was called from; the rest to the repository.
+cd "$(dirname "$0")/.."
 
 version=$("$CARGO" pkgid -p shaketray-ffi | sed 's/.*[#@]//')
 IFS=. read -r major minor patch <<<"$version"
