@@ -140,7 +140,10 @@ struct FigureRecord {
     wall_time_s: f64,
 }
 
-const NS_PER_PARTICLE_STEP: f64 = 35.0;
+/// A whole 200 s run's cost per particle-step on one core, averaged over the paper's grids:
+/// 12.6 ns for the default case, 6-20 ns across the first Fig. 2 points of the full-protocol
+/// sweep (docs/performance.md, docs/reproduction.md), more at the densest points.
+const NS_PER_PARTICLE_STEP: f64 = 18.0;
 
 pub fn command(a: &PaperArgs) -> Result<(), Failure> {
     let jobs = match a.jobs {
