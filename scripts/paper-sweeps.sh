@@ -7,9 +7,10 @@
 #
 # Hours of CPU time (docs/reproduction.md gives the measured wall time per figure). Every
 # finished point is kept in <folder>/points/ the moment it ends and skipped on a rerun, so
-# the script can be stopped at any time and run again to continue. Each grid runs as four
-# interleaved shards (indices 0, 2, 1, 3 mod 4), so a partial run already covers its
-# whole map at a quarter, then half, of the resolution.
+# the script can be stopped at any time and run again to continue (SIGTERM, as a batch
+# scheduler sends it, also saves the points in flight: docs/cluster.md). Each grid runs as
+# four interleaved shards (indices 0, 2, 1, 3 mod 4), the two figures taking turns, so a
+# partial run already covers both maps at a quarter, then half, of the resolution.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT_ROOT=${OUT_ROOT:-docs/data}
@@ -19,18 +20,19 @@ if [[ -z ${SHAKETRAY:-} ]]; then
     SHAKETRAY=target/release/shaketray
 fi
 
-run_grid() { # NAME, then sweep arguments
-    local name=$1
-    shift
-    for shard in 1 3 2 4; do
-        echo "== $name: shard $shard/4 ($(date -u +%FT%TZ))"
-        "$SHAKETRAY" sweep "$@" --w 40 --t-end 200 --jobs "$JOBS" --shard "$shard/4" \
-            --out "$OUT_ROOT/$name"
-    done
+shard() { # K, NAME, then sweep arguments
+    local k=$1 name=$2
+    shift 2
+    echo "== $name: shard $k/4 ($(date -u +%FT%TZ))"
+    "$SHAKETRAY" sweep "$@" --w 40 --t-end 200 --jobs "$JOBS" --shard "$k/4" \
+        --out "$OUT_ROOT/$name"
 }
 
-run_grid fig2-w40-t200 --grid fig2
-run_grid fig3-w40-t200 --grid fig3
+# The two figures take turns shard by shard, so that both maps fill in together.
+for k in 1 3 2 4; do
+    shard "$k" fig2-w40-t200 --grid fig2
+    shard "$k" fig3-w40-t200 --grid fig3
+done
 
 # Four seeds at the Fig. 1 states and at the corners of the regions of MODEL.md section 7:
 # (a) rho_L <= 0.1 or rho_S <= 0.1; (b) rho_L >= 0.15, rho_S >= 0.45; (c) rho_L + rho_S
