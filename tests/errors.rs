@@ -46,7 +46,7 @@ fn unreachable_density_is_a_clear_error() {
     let p = Params::paper_2d();
     assert!(matches!(
         p.counts_for_area_fractions(0.5, 0.45),
-        Err(Error::AreaFraction { .. })
+        Err(Error::AreaFractionSum { .. })
     ));
     assert!(matches!(
         p.counts_for_area_fractions(f64::NAN, 0.1),
@@ -248,7 +248,7 @@ fn messages_name_the_field_and_value() {
     p.species[1].mass = -2.0;
     assert_eq!(
         p.validate().unwrap_err().to_string(),
-        "mass m_S = -2 must be positive"
+        "mass m_S = -2 must be positive (> 0)"
     );
     let mut p = Params::paper_2d();
     p.restitution[0][1] = 0.4;
@@ -264,8 +264,184 @@ fn messages_name_the_field_and_value() {
     p.species[0].tray_friction = f64::NAN;
     assert_eq!(
         p.validate().unwrap_err().to_string(),
-        "tray friction mu_L = NaN is not finite"
+        "tray friction mu_L = NaN is not finite; it must be a finite number"
     );
+}
+
+/// A snapshot of `sys` with its overlap limit (offset 160) or skin (152) set to `value`,
+/// resealed: a frame that passes every check but the setters' ranges.
+fn snapshot_with(sys: &Small2D, offset: usize, value: f64) -> Vec<u8> {
+    let mut buf = vec![0; sys.snapshot_size()];
+    sys.write_snapshot(&mut buf).unwrap();
+    buf[offset..offset + 8].copy_from_slice(&value.to_bits().to_le_bytes());
+    let end = buf.len() - 8;
+    let mut h = shaketray_kernel::hash::Fnv1a::new();
+    h.bytes(&buf[..end]);
+    let sum = h.finish().to_le_bytes();
+    buf[end..].copy_from_slice(&sum);
+    buf
+}
+
+#[test]
+fn a_snapshot_brings_no_setting_a_setter_would_refuse() {
+    let mut p = Params::paper_2d();
+    p.box_size = 10.0;
+    let mut sys = boxed::<Small2D>();
+    let counts = Counts { large: 4, small: 8 };
+    sys.init_random(&p, counts, 1, &PlacementOptions::default())
+        .unwrap();
+    let hash = sys.state_hash();
+    let mut other = boxed::<Small2D>();
+    // The overlap limit: (0, 1), as set_overlap_limit and the C ABI require.
+    for limit in [1.0, 1.5, 0.0, f64::NAN] {
+        assert!(sys.set_overlap_limit(limit).is_err(), "{limit}");
+        let buf = snapshot_with(&sys, 160, limit);
+        let e = other.restore_snapshot(&buf).unwrap_err();
+        assert_eq!(
+            e,
+            Error::Snapshot(shaketray_kernel::SnapshotError::Invalid),
+            "{limit}"
+        );
+        assert!(!other.is_ready());
+    }
+    // The skin: at most (W/2 - D_max)/2 = 2 cm here, as set_neighbour_skin requires.
+    let max = p.max_neighbour_skin();
+    assert_eq!(max, 2.0);
+    for (skin, ok) in [(max, true), (2.5, false), (0.0, false)] {
+        let buf = snapshot_with(&sys, 152, skin);
+        assert_eq!(other.restore_snapshot(&buf).is_ok(), ok, "skin {skin}");
+        assert_eq!(
+            sys.set_neighbour_skin(skin).is_ok(),
+            ok || skin == 0.0,
+            "skin {skin}"
+        );
+        if ok {
+            assert_eq!((other.state_hash(), other.neighbour_skin()), (hash, skin));
+        }
+    }
+}
+
+#[test]
+fn a_skin_too_large_for_the_box_is_an_error_not_a_clamp() {
+    let mut p = Params::paper_2d();
+    p.box_size = 10.0;
+    let counts = Counts { large: 4, small: 8 };
+    let options = PlacementOptions::default();
+    let mut sys = boxed::<Small2D>();
+    sys.init_random(&p, counts, 1, &options).unwrap();
+    let before = (sys.neighbour_skin(), sys.state_hash());
+    // Used to be cut to 2 cm without a word.
+    let e = sys.set_neighbour_skin(30.0).unwrap_err();
+    assert_eq!(
+        e,
+        Error::SkinTooLarge {
+            skin: 30.0,
+            max: 2.0
+        }
+    );
+    assert!(e.to_string().contains("at most 2 cm"), "{e}");
+    assert_eq!((sys.neighbour_skin(), sys.state_hash()), before);
+    sys.step(5).unwrap();
+    // Set before any params: kept, and refused by the init whose box is too small.
+    let mut fresh = boxed::<Small2D>();
+    fresh.set_neighbour_skin(3.0).unwrap();
+    let e = fresh.init_random(&p, counts, 1, &options).unwrap_err();
+    assert_eq!(
+        e,
+        Error::SkinTooLarge {
+            skin: 3.0,
+            max: 2.0
+        }
+    );
+    assert!(!fresh.is_ready() && fresh.is_empty());
+    p.box_size = 40.0;
+    fresh.init_random(&p, counts, 1, &options).unwrap();
+    assert_eq!(fresh.neighbour_skin(), 3.0);
+}
+
+#[test]
+fn a_new_state_derives_the_automatic_skin_from_its_own_diameters() {
+    let mut sys = boxed::<Small2D>();
+    let options = PlacementOptions::default();
+    let counts = Counts { large: 2, small: 2 };
+    let p = Params::paper_2d();
+    sys.init_random(&p, counts, 1, &options).unwrap();
+    assert_eq!(sys.neighbour_skin(), 0.35);
+    let mut big = p;
+    big.species[0].diameter = 2.0;
+    sys.init_random(&big, counts, 1, &options).unwrap();
+    // Used to keep 0.35 cm, the skin of the first state's diameters.
+    assert_eq!(sys.neighbour_skin(), 0.7);
+    let mut twin = boxed::<Small2D>();
+    twin.init_random(&big, counts, 1, &options).unwrap();
+    assert_eq!(twin.neighbour_skin(), sys.neighbour_skin());
+}
+
+#[test]
+fn a_step_past_the_largest_step_count_is_refused() {
+    let p = Params::paper_2d();
+    let mut sys = boxed::<Small2D>();
+    let one = ExplicitState {
+        species: &[Species::Small],
+        positions: &[[1.0, 1.0]],
+        velocities: &[[1.0, 0.0]],
+        step: u64::MAX - 2,
+    };
+    sys.init_explicit(&p, &one).unwrap();
+    let hash = sys.state_hash();
+    // Used to wrap to step 0, t = 0.
+    let e = sys.step(3).unwrap_err();
+    assert_eq!(
+        e,
+        Error::StepCountOverflow {
+            step: u64::MAX - 2,
+            steps: 3
+        }
+    );
+    assert!(
+        sys.is_ready() && sys.state_hash() == hash,
+        "a refused step changed the state"
+    );
+    sys.step(2).unwrap();
+    assert_eq!(sys.step_count(), u64::MAX);
+    assert_eq!(sys.time(), u64::MAX as f64 * p.dt);
+    assert!(matches!(sys.step(1), Err(Error::StepCountOverflow { .. })));
+    sys.step(0).unwrap();
+}
+
+#[test]
+fn x_ave_needs_the_large_particles_in_line_order() {
+    let p = Params::paper_1d();
+    let mut line = boxed::<Line>();
+    // A random 1D state: L first, each species numbered along the line from x = 0. It
+    // used to keep the placement's random order, so L_first..L_last spanned nothing.
+    let counts = Counts {
+        large: 6,
+        small: 10,
+    };
+    line.init_random(&p, counts, 3, &PlacementOptions::default())
+        .unwrap();
+    let x: Vec<f64> = (0..16).map(|i| line.position(i)[0]).collect();
+    assert!(x[..6].windows(2).all(|w| w[0] < w[1]), "L: {:?}", &x[..6]);
+    assert!(x[6..].windows(2).all(|w| w[0] < w[1]), "S: {:?}", &x[6..]);
+    let spacing = line.large_spacing().unwrap();
+    assert!((spacing - (x[5] - x[0]) / 5.0).abs() < 1e-12, "{spacing}");
+    // An explicit state out of line order (by index: 1, 9, 5) has no L spacing.
+    let out_of_order = ExplicitState {
+        species: &[Species::Large, Species::Large, Species::Large],
+        positions: &[[1.0], [9.0], [5.0]],
+        velocities: &[[0.0]; 3],
+        step: 0,
+    };
+    line.init_explicit(&p, &out_of_order).unwrap();
+    assert_eq!(line.large_spacing(), Err(Error::LineOrder { index: 2 }));
+    // In line order from any of them, round the ring: 9, 15, 1 (the block wraps).
+    let wrapped = ExplicitState {
+        positions: &[[9.0], [15.0], [1.0]],
+        ..out_of_order
+    };
+    line.init_explicit(&p, &wrapped).unwrap();
+    assert!((line.large_spacing().unwrap() - 6.0).abs() < 1e-12);
 }
 
 /// What a refused `init_*` must leave alone: the state, its step count and readiness.

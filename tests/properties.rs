@@ -93,6 +93,129 @@ fn snapshot(sys: &Small2D) -> Vec<u8> {
     buf
 }
 
+/// Every read of a system, as a caller might make them after a step failed: none may
+/// panic, and the system answers NotReady to stepping and writing a snapshot.
+fn read_everything<const D: usize, const N: usize, const G: usize, const P: usize>(
+    sys: &mut System<D, N, G, P>,
+) {
+    assert!(!sys.is_ready());
+    let n = sys.len();
+    assert_eq!(sys.is_empty(), n == 0);
+    let _ = (
+        sys.step_count(),
+        sys.time(),
+        sys.params(),
+        sys.torus(),
+        sys.counters(),
+    );
+    for i in 0..n {
+        let _ = (sys.species(i), sys.position(i), sys.velocity(i));
+    }
+    let _ = (
+        sys.species_codes(),
+        sys.coordinates(),
+        sys.velocities(),
+        sys.forces(),
+    );
+    let _ = (
+        sys.counts(),
+        sys.kinetic_energy(),
+        sys.momentum(),
+        sys.state_hash(),
+    );
+    assert!(!sys.elastic_energy().is_nan() || sys.forces().iter().flatten().any(|f| f.is_nan()));
+    let _ = (
+        sys.neighbour_skin(),
+        sys.overlap_limit(),
+        sys.snapshot_size(),
+    );
+    let _ = (
+        sys.order_parameter(8),
+        sys.order_parameter(1),
+        sys.large_spacing(),
+    );
+    let mut buf = vec![0; sys.snapshot_size()];
+    assert_eq!(
+        sys.write_snapshot(&mut buf),
+        Err(shaketray_kernel::Error::NotReady)
+    );
+    assert_eq!(sys.step(1), Err(shaketray_kernel::Error::NotReady));
+}
+
+/// `k` S particles on a ring of radius `r` around (20, 20) in a 40 cm box, all moving
+/// at `v` towards its centre: they meet at once, so a tiny pair storage overflows.
+/// Also when loading that state failed (then the system is empty).
+fn converging_ring<const P: usize>(k: usize, r: f64, v: f64) -> (Box<System<2, 16, 16, P>>, bool) {
+    let p = Params::paper_2d();
+    let mut sys = boxed::<System<2, 16, 16, P>>();
+    let species = vec![Species::Small; k];
+    let (mut x, mut vel) = (vec![], vec![]);
+    for i in 0..k {
+        let a = i as f64 * core::f64::consts::TAU / k as f64;
+        x.push([20.0 + r * a.cos(), 20.0 + r * a.sin()]);
+        vel.push([-v * a.cos(), -v * a.sin()]);
+    }
+    let state = ExplicitState {
+        species: &species,
+        positions: &x,
+        velocities: &vel,
+        step: 0,
+    };
+    let loaded = sys.init_explicit(&p, &state).is_ok();
+    (sys, loaded)
+}
+
+#[test]
+fn a_step_that_overflows_the_pair_storage_leaves_every_accessor_safe() {
+    // Six particles meeting at once: six touching pairs, three slots of pair storage. The
+    // failed build used to leave its rows half written, and elastic_energy() sliced a row
+    // whose start lay past its end.
+    let (mut sys, loaded) = converging_ring::<4>(6, 1.5, 100.0);
+    assert!(loaded);
+    let err = (0..2000)
+        .find_map(|_| sys.step(1).err())
+        .expect("no failure");
+    assert!(
+        matches!(err, shaketray_kernel::Error::Crowded { .. }),
+        "{err}"
+    );
+    read_everything(&mut *sys);
+    // The same system takes a new state and steps on.
+    let p = Params::paper_2d();
+    sys.init_random(
+        &p,
+        Counts { large: 1, small: 2 },
+        1,
+        &PlacementOptions::default(),
+    )
+    .unwrap();
+    sys.step(10).unwrap();
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Any failing step (pair storage overflow, deep overlap, runaway, non-finite), then
+    /// every accessor: none panics.
+    #[test]
+    fn a_failing_step_then_every_accessor(k in 2usize..16, r in 0.3f64..3.0, v in 20.0f64..700.0, tiny in any::<bool>()) {
+        let fail = |sys: &mut dyn FnMut(u64) -> Option<shaketray_kernel::Error>| {
+            (0..3000u64).find_map(sys)
+        };
+        if tiny {
+            let (mut sys, loaded) = converging_ring::<4>(k, r, v);
+            if !loaded || fail(&mut |_| sys.step(1).err()).is_some() {
+                read_everything(&mut *sys);
+            }
+        } else {
+            let (mut sys, loaded) = converging_ring::<96>(k, r, v);
+            if !loaded || fail(&mut |_| sys.step(7).err()).is_some() {
+                read_everything(&mut *sys);
+            }
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
 
@@ -194,7 +317,8 @@ proptest! {
         };
         let expected = run(None);
         prop_assert_eq!(run(Some(1e-3)), expected);
-        prop_assert_eq!(run(Some(3.0)), expected);
+        // The largest skin the box allows (a larger one is refused: SkinTooLarge).
+        prop_assert_eq!(run(Some(p.max_neighbour_skin())), expected);
         let mut tight = boxed::<System<2, 512, 1024, 300>>();
         tight.restore_snapshot(&buf).unwrap();
         tight.step(600).unwrap();

@@ -95,14 +95,19 @@ pub(crate) fn status_of(e: &Error) -> Status {
         Error::NotFinite { field, .. }
         | Error::NotPositive { field, .. }
         | Error::Negative { field, .. } => field_status(field),
+        Error::OutOfRange { field, .. } => field_status(field),
         Error::RestitutionOutOfRange { .. }
         | Error::RestitutionAsymmetric { .. }
         | Error::BoxTooSmall { .. }
-        | Error::TimeStepTooCoarse { .. } => Status::InvalidParams,
+        | Error::TimeStepTooCoarse { .. }
+        | Error::SkinTooLarge { .. }
+        | Error::Window { .. } => Status::InvalidParams,
         Error::CapacityExceeded { .. } | Error::GridCapacityExceeded { .. } => {
             Status::CapacityExceeded
         }
         Error::AreaFraction { .. }
+        | Error::AreaFractionSum { .. }
+        | Error::StepCountOverflow { .. }
         | Error::LengthMismatch { .. }
         | Error::StateNotFinite { .. } => Status::InvalidArgument,
         Error::PlacementFailed { .. } | Error::BlockDoesNotFit { .. } | Error::TooDense { .. } => {
@@ -114,7 +119,7 @@ pub(crate) fn status_of(e: &Error) -> Status {
         | Error::Crowded { .. } => Status::SimulationFailed,
         Error::NotReady => Status::NotReady,
         Error::WrongDimension { .. } => Status::WrongDimension,
-        Error::TooFewParticles { .. } => Status::NoValue,
+        Error::TooFewParticles { .. } | Error::LineOrder { .. } => Status::NoValue,
         Error::BufferTooSmall { .. } => Status::BufferTooSmall,
         Error::Snapshot(s) => match s {
             SnapshotError::Truncated => Status::SnapshotTruncated,

@@ -151,6 +151,20 @@ pub fn step_checked<const D: usize, const N: usize, const G: usize, const P: usi
 ) -> bool {
     let was_ready = sys.is_ready();
     let before = sys.step_count();
+    if was_ready && before.checked_add(steps).is_none() {
+        // Refused before any step (t = n dt must not wrap), and nothing changes.
+        let hash = sys.state_hash();
+        let e = sys.step(steps).unwrap_err();
+        assert_eq!(
+            e,
+            Error::StepCountOverflow {
+                step: before,
+                steps
+            }
+        );
+        assert!(sys.is_ready() && sys.state_hash() == hash && sys.step_count() == before);
+        return false;
+    }
     match sys.step(steps) {
         Ok(()) => {
             assert!(was_ready, "step succeeded on a system that was not ready");
@@ -607,12 +621,24 @@ pub fn params_validate(data: &[u8]) {
     );
     step_checked(&mut *line, 3);
 
+    // A skin is set as given or refused (never cut): 0 is automatic, and the box bounds
+    // it. A refusal changes nothing.
     let skin = r.f64_near(0.25);
+    let before = tiny.neighbour_skin();
     let skin_result = tiny.set_neighbour_skin(skin);
-    assert_eq!(skin_result.is_ok(), skin.is_finite() && skin > 0.0);
+    let max = tiny.params().max_neighbour_skin();
+    assert_eq!(
+        skin_result.is_ok(),
+        skin.is_finite() && skin >= 0.0 && skin <= max,
+        "skin {skin}, max {max}: {skin_result:?}"
+    );
     if skin_result.is_ok() {
-        assert!(tiny.neighbour_skin() <= skin);
+        if skin > 0.0 {
+            assert_eq!(tiny.neighbour_skin(), skin);
+        }
         assert!(tiny.neighbour_skin() < 0.5 * p.box_size);
+    } else {
+        assert_eq!(tiny.neighbour_skin().to_bits(), before.to_bits());
     }
     let limit = r.f64_near(0.9);
     let limit_result = tiny.set_overlap_limit(limit);
@@ -873,7 +899,16 @@ fn step_in<const D: usize, const N: usize, const G: usize, const P: usize>(
     }
     if flags & 8 != 0 {
         let skin = p.max_diameter() * r.log_range(1e-6, 10.0);
-        sys.set_neighbour_skin(skin).unwrap();
+        match sys.set_neighbour_skin(skin) {
+            Ok(()) => assert_eq!(sys.neighbour_skin(), skin),
+            Err(e) => assert_eq!(
+                e,
+                Error::SkinTooLarge {
+                    skin,
+                    max: p.max_neighbour_skin()
+                }
+            ),
+        }
     }
     let calls = 1 + r.u8() % 4;
     let mut twin: Option<Box<System<D, N, G, P>>> = None;

@@ -10,6 +10,7 @@
 //!   (contact force); [`tray`]: Eq. 5; [`system`]: Eq. 2 and the integrator;
 //!   [`torus`]: fixed-point periodic space; [`neighbours`]: cell and Verlet lists;
 //!   [`placement`]: the random initial state; [`observables`]: Eqs. 6-7; [`meter`]: Eq. 8;
+//!   [`clock`]: where a step's time goes;
 //!   [`snapshot`]: the checkpoint format; [`hash`]: the state hash.
 //!
 //! ```
@@ -30,6 +31,7 @@
 // Loops over the D axes index several [f64; D] arrays at once; an index reads best.
 #![allow(clippy::needless_range_loop)]
 
+pub mod clock;
 pub mod contact;
 pub mod error;
 pub mod hash;
@@ -44,6 +46,7 @@ pub mod system;
 pub mod torus;
 pub mod tray;
 
+pub use clock::{Clock, NoClock, Phase, PhaseTimes, Stopwatch};
 pub use error::{Error, Field, SnapshotError};
 pub use meter::AgglutinationMeter;
 pub use observables::order_parameter_of_field;

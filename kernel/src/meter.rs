@@ -71,11 +71,20 @@ pub struct AgglutinationMeter<const L: usize> {
 impl<const L: usize> AgglutinationMeter<L> {
     /// A meter for the window [tau, end] in seconds, for time step dt.
     pub fn new(tau: f64, end: f64, dt: f64) -> Result<Self, Error> {
-        if !(tau.is_finite() && end.is_finite() && tau >= 0.0 && end >= tau && dt > 0.0) {
-            return Err(Error::NotPositive {
-                field: Field::Window,
-                value: end - tau,
+        if !dt.is_finite() {
+            return Err(Error::NotFinite {
+                field: Field::TimeStep,
+                value: dt,
             });
+        }
+        if !(dt > 0.0) {
+            return Err(Error::NotPositive {
+                field: Field::TimeStep,
+                value: dt,
+            });
+        }
+        if !(tau.is_finite() && end.is_finite() && tau >= 0.0 && end >= tau) {
+            return Err(Error::Window { start: tau, end });
         }
         Ok(AgglutinationMeter {
             start_step: libm::round(tau / dt) as u64,

@@ -115,10 +115,17 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         N <= OWNER_MASK as usize,
         "particle capacity must stay below 2^30"
     );
+    /// `row_end` holds pair indices up to P as u32.
+    const PAIRS_FIT: () = assert!(
+        P <= u32::MAX as usize,
+        "pair capacity must fit a u32 (row ends are u32)"
+    );
 
     pub const fn new() -> Self {
         #[allow(clippy::let_unit_value)]
         let () = Self::INDEX_FITS;
+        #[allow(clippy::let_unit_value)]
+        let () = Self::PAIRS_FIT;
         Neighbours {
             partners: [0; P],
             owners: [0; P],
@@ -280,6 +287,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
                 self.fallbacks += 1;
                 let result = self.try_build(pos, species, torus, laws, max_reach, 0.0);
                 if result.is_err() {
+                    // The failed build left rows half written (and the rest holding the cell
+                    // sort's slots): leave an empty list instead, so that every reader of the
+                    // rows (`row`, `pair_count`) stays in bounds.
+                    let n = species.len().min(N);
+                    self.row_end[..n].fill(0);
                     self.invalidate();
                 }
                 result

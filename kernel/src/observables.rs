@@ -198,8 +198,10 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     }
 
     /// Span of the L particles along the 1D line divided by N_L - 1:
-    /// ([x^L_{N_L} - x^L_1] mod W) / (N_L - 1), the integrand of Eq. 8. L particles are
-    /// numbered in index order (the block state numbers them along the block).
+    /// ([x^L_{N_L} - x^L_1] mod W) / (N_L - 1), the integrand of Eq. 8. It needs the L
+    /// particles numbered in their order along the line (by index, from any one of them,
+    /// once around the ring), as the block and random 1D states number them and as stepping
+    /// keeps them (1D particles cannot pass each other): otherwise [`Error::LineOrder`].
     pub fn large_spacing(&self) -> Result<f64, Error> {
         if D != 1 {
             return Err(Error::WrongDimension { needs: 1, have: D });
@@ -207,10 +209,21 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut first = None;
         let mut last = 0u64;
         let mut count = 0usize;
+        // The forward gaps from each L to the next, summed exactly: in line order they add
+        // up to at most one turn of the ring (2^64 units).
+        let mut turned = 0u128;
         for i in 0..self.len {
             if self.species[i] == Species::Large as u8 {
-                first.get_or_insert(self.pos[i][0]);
-                last = self.pos[i][0];
+                let x = self.pos[i][0];
+                if first.is_none() {
+                    first = Some(x);
+                } else {
+                    turned += x.wrapping_sub(last) as u128;
+                    if turned > 1 << 64 {
+                        return Err(Error::LineOrder { index: i });
+                    }
+                }
+                last = x;
                 count += 1;
             }
         }

@@ -175,6 +175,12 @@ impl Params {
         }
     }
 
+    /// The largest neighbour skin this box allows, cm: (W/2 - D_max)/2, so that every
+    /// cutoff (D_max + skin) stays below W/2, where the minimum image is unique.
+    pub fn max_neighbour_skin(&self) -> f64 {
+        0.5 * (0.5 * self.box_size - self.max_diameter())
+    }
+
     /// Reduced mass m_ij = m_i m_j / (m_i + m_j) of a pair of species.
     pub fn reduced_mass(&self, a: usize, b: usize) -> f64 {
         let (mi, mj) = (self.species[a].mass, self.species[b].mass);
@@ -234,9 +240,10 @@ impl Params {
         check(Field::AreaFractionSmall, rho_small)?;
         // Past the hexagonal packing limit no placement can succeed.
         if rho_large + rho_small >= HEXAGONAL_PACKING {
-            return Err(Error::AreaFraction {
-                field: Field::AreaFractionSmall,
-                value: rho_large + rho_small,
+            return Err(Error::AreaFractionSum {
+                rho_large,
+                rho_small,
+                limit: HEXAGONAL_PACKING,
             });
         }
         let w2 = self.box_size * self.box_size;

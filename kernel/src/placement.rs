@@ -64,7 +64,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// Random, non-overlapping (to the tolerance) state at rest, deterministic from `seed`.
     /// In 2D the particles are then numbered in the order of a row-major scan of the box
     /// (rows of cells about one L diameter high, ascending y, then ascending x), so that
-    /// neighbours in space are near in memory; in 1D L particles come first.
+    /// neighbours in space are near in memory; in 1D the L particles come first, then the
+    /// S particles, each numbered along the line from x = 0.
     ///
     /// A refusal of the arguments (a tolerance that is not positive, parameters that do
     /// not validate, more particles than N, more disc area than the densest packing or more
@@ -91,7 +92,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 value: frac,
             });
         }
-        Self::admit(params, counts.total())?;
+        self.admit(params, counts.total())?;
         // Refuse at once what no relaxation can reach: more disc area than the hexagonal
         // packing covers (2D), more total diameter than the line (1D).
         let filled = packing_fraction::<D>(params, counts);
@@ -125,6 +126,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                         &mut self.species[..self.len],
                         side,
                     );
+                } else {
+                    // L first, then S, each numbered along the line from x = 0: the L order
+                    // that x_ave^L (Eq. 8) reads (`large_spacing`). All are at rest, so the
+                    // coordinates are the whole state to permute.
+                    self.pos[..counts.large].sort_unstable();
+                    self.pos[counts.large..self.len].sort_unstable();
                 }
                 self.start()?;
                 Ok(report)

@@ -11,8 +11,8 @@
 //! | 24 | 8 | particle count n (u64) |
 //! | 32 | 8 | step count (u64) |
 //! | 40 | 112 | the 14 parameters, in the order of the state hash (f64) |
-//! | 152 | 8 | neighbour skin, cm (f64; affects speed only) |
-//! | 160 | 8 | overlap limit, smaller radii (f64; a safety check) |
+//! | 152 | 8 | neighbour skin, cm, in (0, (W/2 - D_max)/2] (f64; affects speed only) |
+//! | 160 | 8 | overlap limit, a fraction of the contact distance in (0, 1) (f64; a safety check) |
 //! | 168 | n | species codes (u8: 0 = L, 1 = S) |
 //! | 168 + n | 8 D n | fixed-point coordinates, particle-major (u64) |
 //! | ... | 8 D n | velocities (f64) |
@@ -211,7 +211,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         // here on the system is overwritten.
         self.configure(&header.params, n);
         self.skin = header.skin;
-        self.clamp_skin();
         self.overlap_limit = header.overlap_limit;
         self.apply_overlap_limit();
         self.species[..n].copy_from_slice(codes);
@@ -352,7 +351,10 @@ fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, S
         restitution: [[w[11], w[12]], [w[12], w[13]]],
     };
     params.validate().map_err(|_| SnapshotError::Invalid)?;
-    if !(skin.is_finite() && skin > 0.0 && overlap_limit.is_finite() && overlap_limit > 0.0) {
+    // The checks of `set_neighbour_skin` and `set_overlap_limit`: a snapshot brings
+    // nothing a setter would refuse.
+    let skin_fits = skin > 0.0 && skin <= params.max_neighbour_skin();
+    if !(skin_fits && overlap_limit > 0.0 && overlap_limit < 1.0) {
         return Err(SnapshotError::Invalid);
     }
     Ok(Header {

@@ -1,5 +1,6 @@
 //! The system: fixed-capacity state and the integrator (MODEL.md section 6).
 
+use crate::clock::{Clock, NoClock, Phase};
 use crate::contact::{contact_force_at, squared_length, Contact, PairLaw};
 use crate::error::{Error, Field};
 use crate::hash::Fnv1a;
@@ -68,7 +69,10 @@ pub struct System<const D: usize, const N: usize, const G: usize, const P: usize
     pub(crate) laws: [[PairLaw; 2]; 2],
     pub(crate) max_reach: f64,
     pub(crate) half_dt_over_mass: [f64; 2],
+    /// The neighbour skin in use, cm: `skin_setting`, or the automatic one of the params.
     pub(crate) skin: f64,
+    /// The skin the caller set, cm; 0 = automatic ([`DEFAULT_SKIN_FRACTION`] of D_max).
+    pub(crate) skin_setting: f64,
     pub(crate) overlap_limit: f64,
     /// Largest move per step and axis, in drift quanta (see [`MAX_MOVE`]).
     pub(crate) max_move: f64,
@@ -132,6 +136,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             max_reach: 0.0,
             half_dt_over_mass: [0.0; 2],
             skin: 0.0,
+            skin_setting: 0.0,
             overlap_limit: 0.0,
             max_move: 0.0,
             drift_shift: 0,
@@ -156,10 +161,18 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         }
     }
 
-    /// Refuse `params` that do not validate and `len` past the capacity N. Changes nothing:
-    /// the `init_*` calls check with it before they overwrite the state.
-    pub(crate) fn admit(params: &Params, len: usize) -> Result<(), Error> {
+    /// Refuse `params` that do not validate, a skin set for this system that is too large
+    /// for their box, and `len` past the capacity N. Changes nothing: the `init_*` calls
+    /// check with it before they overwrite the state.
+    pub(crate) fn admit(&self, params: &Params, len: usize) -> Result<(), Error> {
         params.validate()?;
+        let max = params.max_neighbour_skin();
+        if self.skin_setting > max {
+            return Err(Error::SkinTooLarge {
+                skin: self.skin_setting,
+                max,
+            });
+        }
         if len > N {
             return Err(Error::CapacityExceeded {
                 requested: len,
@@ -173,7 +186,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// has admitted ([`admit`](Self::admit), or the snapshot header's own checks). Leaves
     /// the system holding `len` particles still to be written, not ready.
     pub(crate) fn configure(&mut self, params: &Params, len: usize) {
-        debug_assert!(Self::admit(params, len).is_ok());
+        debug_assert!(self.admit(params, len).is_ok());
         self.ready = false;
         self.len = 0;
         self.params = *params;
@@ -211,10 +224,15 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         for s in [LARGE, SMALL] {
             self.half_dt_over_mass[s] = 0.5 * params.dt / params.species[s].mass;
         }
-        if !(self.skin > 0.0) {
-            self.skin = DEFAULT_SKIN_FRACTION * self.max_reach;
-        }
-        self.clamp_skin();
+        // Derived again from these params at every init (not kept from earlier ones).
+        self.skin = if self.skin_setting > 0.0 {
+            self.skin_setting
+        } else {
+            libm::fmin(
+                DEFAULT_SKIN_FRACTION * self.max_reach,
+                params.max_neighbour_skin(),
+            )
+        };
         self.step = 0;
         self.counters = Counters::default();
         self.nbr.builds = 0;
@@ -229,14 +247,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             for law in row.iter_mut() {
                 law.max_overlap = self.overlap_limit * law.reach;
             }
-        }
-    }
-
-    pub(crate) fn clamp_skin(&mut self) {
-        // Keep every cutoff below W/2, where the minimum image is unique.
-        let room = 0.5 * self.params.box_size - self.max_reach;
-        if self.skin > 0.5 * room {
-            self.skin = 0.5 * room;
         }
     }
 
@@ -259,7 +269,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 velocities: state.velocities.len(),
             });
         }
-        Self::admit(params, n)?;
+        self.admit(params, n)?;
         for (i, (x, v)) in state.positions.iter().zip(state.velocities).enumerate() {
             if x.iter().any(|c| !c.is_finite()) {
                 return Err(Error::StateNotFinite {
@@ -298,7 +308,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         if D != 1 {
             return Err(Error::WrongDimension { needs: 1, have: D });
         }
-        Self::admit(params, counts.total())?;
+        self.admit(params, counts.total())?;
         let d_l = params.species[LARGE].diameter;
         let d_s = params.species[SMALL].diameter;
         let w = params.box_size;
@@ -344,6 +354,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     pub(crate) fn start(&mut self) -> Result<(), Error> {
         self.rebuild()?;
         self.force[..self.len].fill([0.0; D]);
+        self.refresh_near();
         match self.compute_forces() {
             Ok(()) => {
                 self.add_friction();
@@ -402,12 +413,26 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     }
 
     /// Advance `steps` steps. On an error the system stops (later calls answer
-    /// [`Error::NotReady`]) and the state is that of the failing step, for inspection.
+    /// [`Error::NotReady`]) and the state is that of the failing step, for inspection. A
+    /// call that would carry the step count past `u64::MAX` is refused with
+    /// [`Error::StepCountOverflow`] before any step, and changes nothing.
     pub fn step(&mut self, steps: u64) -> Result<(), Error> {
+        self.step_timed(steps, &mut NoClock)
+    }
+
+    /// [`step`](Self::step), telling `clock` where each phase of each step ends (see
+    /// [`crate::clock`]). The clock only observes: the result is bit-identical to `step`'s.
+    pub fn step_timed<C: Clock>(&mut self, steps: u64, clock: &mut C) -> Result<(), Error> {
         if !self.ready {
             return Err(Error::NotReady);
         }
-        if let Err(e) = self.advance(steps) {
+        if self.step.checked_add(steps).is_none() {
+            return Err(Error::StepCountOverflow {
+                step: self.step,
+                steps,
+            });
+        }
+        if let Err(e) = self.advance(steps, clock) {
             self.ready = false;
             return Err(e);
         }
@@ -417,28 +442,39 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// `steps` velocity-Verlet steps: half kick, drift, forces at (r_{n+1}, v_{n+1/2},
     /// t_{n+1}), half kick. The closing half kick of one step and the opening half kick and
     /// drift of the next share one pass over the particles (the same operations in the same
-    /// order as two passes, so the same bits).
-    fn advance(&mut self, steps: u64) -> Result<(), Error> {
+    /// order as two passes, so the same bits). The caller has checked that n + steps fits.
+    fn advance<C: Clock>(&mut self, steps: u64, clock: &mut C) -> Result<(), Error> {
         if steps == 0 {
             return Ok(());
         }
         let (mut moved, mut shrunk) = self.kick_drift::<false>()?;
+        clock.lap(Phase::Integration);
         for remaining in (0..steps).rev() {
-            // Wrapping: a loaded step count may be anything (same bits in every profile).
-            self.step = self.step.wrapping_add(1);
+            self.step += 1;
             let n = self.len;
             if n > 0 && !self.nbr.covers(&moved, self.torus.unit, &self.pos[..n]) {
                 self.rebuild()?;
             }
             self.nbr.near_slack -= shrunk;
+            self.refresh_near();
+            clock.lap(Phase::Neighbours);
             self.compute_forces()?;
+            clock.lap(Phase::Forces);
             if remaining > 0 {
                 (moved, shrunk) = self.kick_drift::<true>()?;
             } else {
                 self.close_kick()?;
             }
+            clock.lap(Phase::Integration);
         }
         Ok(())
+    }
+
+    /// Filter the near list again if pair distances may have shrunk by its margin.
+    fn refresh_near(&mut self) {
+        if !(self.nbr.near_slack > 0.0) {
+            self.filter_near();
+        }
     }
 
     /// If `CLOSE`, the tray friction of the step just computed (added to its contact forces,
@@ -592,9 +628,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// tray friction, which Eq. 2 adds after all contacts, is added by the pass that follows
     /// (`kick_drift`, `close_kick` or `add_friction`), which reads the same velocities.
     fn compute_forces(&mut self) -> Result<(), Error> {
-        if !(self.nbr.near_slack > 0.0) {
-            self.filter_near();
-        }
         let p = &self.params;
         let stiffness = p.stiffness;
         let unit = self.torus.unit;
@@ -700,8 +733,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         Ok(())
     }
 
-    /// Set the neighbour-list skin, cm (default 0.35 D_max). Results do not depend on it;
-    /// only speed does. Non-positive or non-finite values are refused.
+    /// Set the neighbour-list skin, cm (default 0: automatic, 0.35 D_max). Results do not
+    /// depend on it; only speed does. A value that is not finite, is negative, or (once the
+    /// system holds params) exceeds [`Params::max_neighbour_skin`] is refused and changes
+    /// nothing; the `init_*` calls refuse params whose box is too small for a skin set
+    /// here. It is kept for every later state; 0 goes back to the automatic skin.
     pub fn set_neighbour_skin(&mut self, skin: f64) -> Result<(), Error> {
         if !skin.is_finite() {
             return Err(Error::NotFinite {
@@ -709,15 +745,29 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 value: skin,
             });
         }
-        if !(skin > 0.0) {
-            return Err(Error::NotPositive {
+        if skin < 0.0 {
+            return Err(Error::Negative {
                 field: Field::Skin,
                 value: skin,
             });
         }
-        self.skin = skin;
-        if self.params.box_size > 0.0 {
-            self.clamp_skin();
+        let configured = self.params.box_size > 0.0;
+        if configured {
+            let max = self.params.max_neighbour_skin();
+            if skin > max {
+                return Err(Error::SkinTooLarge { skin, max });
+            }
+        }
+        self.skin_setting = skin;
+        if configured {
+            self.skin = if skin > 0.0 {
+                skin
+            } else {
+                libm::fmin(
+                    DEFAULT_SKIN_FRACTION * self.max_reach,
+                    self.params.max_neighbour_skin(),
+                )
+            };
         }
         self.nbr.invalidate();
         Ok(())
@@ -737,9 +787,10 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             });
         }
         if !(f > 0.0 && f < 1.0) {
-            return Err(Error::NotPositive {
+            return Err(Error::OutOfRange {
                 field: Field::OverlapLimit,
                 value: f,
+                allowed: "(0, 1)",
             });
         }
         self.overlap_limit = f;
@@ -755,6 +806,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// The neighbour skin in use, cm.
     pub fn neighbour_skin(&self) -> f64 {
         self.skin
+    }
+
+    /// The skin set with [`set_neighbour_skin`](Self::set_neighbour_skin), cm (0:
+    /// automatic).
+    pub fn neighbour_skin_setting(&self) -> f64 {
+        self.skin_setting
     }
 
     /// Whether the system holds a state it can step.
