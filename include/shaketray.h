@@ -16,12 +16,48 @@
  *
  * Units: CGS throughout (cm, g, s; velocities in cm/s, forces in dyn).
  *
- * Parameters: fill a shaketray_params with shaketray_params_default() and change the
- * fields you need; fields are only ever appended, with defaults, so such code keeps
- * working when the struct grows.
+ * Structs: every struct the library reads or writes (shaketray_params, shaketray_counters,
+ * shaketray_info, shaketray_profile) starts with a uint32_t size, which the caller sets to
+ * sizeof the struct before passing it, for output as for input:
+ *     shaketray_params p = {.size = sizeof p};     (C99; in C++: p{}; p.size = sizeof p;)
+ *     shaketray_info info = {.size = sizeof info};
+ * The library reads and writes only the first size bytes. A struct only ever grows at its
+ * end, so a program built against an older header passes a smaller size: the library
+ * writes only the fields it knows of, and for the fields past size it reads uses the
+ * defaults of shaketray_params_default. A size larger than the library's struct (a newer
+ * header than the library), one that is not a multiple of 8 or below 8, or an unset size
+ * is refused with SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE, and nothing is read or written.
  *
- * Ownership and memory: a shaketray_system is an opaque handle. shaketray_new*() allocate
- * it (the only allocations the library makes) and shaketray_free() releases it;
+ * Creating a system: one way. Fill the parameters, create an empty system, set its state,
+ * step, read, free:
+ *     shaketray_params p = {.size = sizeof p};
+ *     shaketray_params_default(2, &p);            // Table 1 of the paper; change fields
+ *     size_t nl, ns;
+ *     shaketray_counts_for_area_fractions(&p, 0.30, 0.25, &nl, &ns);
+ *     shaketray_system *sys;
+ *     shaketray_new(&p, nl + ns, &sys);           // or shaketray_init_in(memory, ...)
+ *     shaketray_set_area_fractions(sys, 0.30, 0.25, 1);  // or set_random/block/explicit,
+ *                                                 // or shaketray_snapshot_restore
+ *     shaketray_step(sys, 10000);
+ *     shaketray_info info = {.size = sizeof info};
+ *     shaketray_get_info(sys, &info);             // step, time, particles, ...
+ *     double phi;
+ *     shaketray_order_parameter(sys, 40, &phi);
+ *     shaketray_free(sys);
+ * (each call returns a status; check it.)
+ *
+ * Reads take a const shaketray_system * and change no state (they may record a failure
+ * message on the handle). The reads that cannot fail on a live handle (dimension,
+ * capacity, particle counts, step, time, readiness, 1D meter samples) come together in
+ * one struct, shaketray_info (shaketray_get_info); parameters, counters and the timing
+ * profile in theirs (shaketray_get_params, shaketray_get_counters,
+ * shaketray_get_profile). Every other read computes a value that may not exist (Phi, the
+ * state hash, the L spacing, the 1D meter's averages) or fills a buffer, and, as every
+ * call, returns a status with the value through an out pointer. No function returns a
+ * value that could hide a failure.
+ *
+ * Ownership and memory: a shaketray_system is an opaque handle. shaketray_new() allocates
+ * it (the only allocation the library makes) and shaketray_free() releases it;
  * shaketray_init_in() builds one in memory you provide (query its size and alignment
  * with shaketray_system_size()) and never allocates. Arrays the library reads are
  * copied; arrays it writes are yours, with their length in elements passed beside them.
@@ -107,12 +143,12 @@ enum shaketray_status
     /**
      * An argument other than the params struct is invalid: a dimension other than 1 or
      * 2, an area fraction outside [0, 1), a species code other than 0 or 1, a non-finite
-     * position or velocity, a misaligned pointer, M = 0, ...
+     * position or velocity, a misaligned pointer, M = 0, a step count past the largest
+     * (2^64 - 1), ...
      */
     SHAKETRAY_STATUS_INVALID_ARGUMENT = 2,
     /**
-     * A field of the params struct is invalid (or the struct was not filled by
-     * `shaketray_params_default`).
+     * A field of the params struct is invalid.
      */
     SHAKETRAY_STATUS_INVALID_PARAMS = 3,
     /**
@@ -151,7 +187,7 @@ enum shaketray_status
     /**
      * The value is not defined yet or for this state: x_ave^L or the MSD before the
      * first step of the window [tau, T], or the L spacing with fewer than two L
-     * particles.
+     * particles or with L particles not numbered along the line.
      */
     SHAKETRAY_STATUS_NO_VALUE = 10,
     /**
@@ -175,7 +211,7 @@ enum shaketray_status
      */
     SHAKETRAY_STATUS_BAD_HANDLE = 14,
     /**
-     * The library could not allocate the system (`shaketray_new*` only).
+     * The library could not allocate the system (`shaketray_new` only).
      */
     SHAKETRAY_STATUS_OUT_OF_MEMORY = 15,
     /**
@@ -184,6 +220,13 @@ enum shaketray_status
      * `shaketray_free`.
      */
     SHAKETRAY_STATUS_PANIC = 16,
+    /**
+     * A struct's `size` field is not one this library knows: not set (0, or garbage:
+     * set it to `sizeof` the struct before the call), not a multiple of 8, or larger
+     * than this library's struct (a program built against a newer header than the
+     * library it runs with). Nothing was read or written.
+     */
+    SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE = 17,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -194,8 +237,9 @@ typedef int32_t shaketray_status;
 #endif // __cplusplus
 
 /**
- * A simulated system: an opaque handle. Create it with `shaketray_new*` (the library
- * allocates) or `shaketray_init_in` (in memory you provide), release it with
+ * A simulated system: an opaque handle. Create it with `shaketray_new` (the library
+ * allocates) or `shaketray_init_in` (in memory you provide), set its state with a
+ * `shaketray_set_*` call or `shaketray_snapshot_restore`, release it with
  * `shaketray_free`. A handle must not be used by two threads at the same time; distinct
  * handles are independent and may be used on different threads at once.
  */
@@ -220,16 +264,16 @@ typedef struct shaketray_species_params {
 } shaketray_species_params;
 
 /**
- * Every parameter of a system. Always start from `shaketray_params_default` and change
- * the fields you need: new fields are only ever appended, with their defaults set by
- * that function, so a program that does so keeps compiling and meaning the same thing.
- * Systems refuse a struct that did not come from it (`internal_cookie`).
+ * Every parameter of a system. Set `size` to `sizeof(shaketray_params)`, fill the rest
+ * with `shaketray_params_default` and change the fields you need (see "Structs" above:
+ * a library reads only the first `size` bytes, so a program built against an older,
+ * shorter struct keeps working, with defaults for the fields it does not know).
  */
 typedef struct shaketray_params {
     /**
-     * Set by `shaketray_params_default`; do not change.
+     * `sizeof(shaketray_params)`, set by the caller before any call that takes the struct.
      */
-    uint32_t internal_cookie;
+    uint32_t size;
     /**
      * 1 (a ring of length W) or 2 (a W x W torus).
      */
@@ -273,8 +317,8 @@ typedef struct shaketray_params {
      */
     double meter_end;
     /**
-     * Neighbour-list skin, cm; 0 (the default) means 0.35 of the larger diameter.
-     * Changes speed only, never results.
+     * Neighbour-list skin, cm; 0 (the default) means 0.35 of the larger diameter, and
+     * at most (W/2 - D_max)/2. Changes speed only, never results.
      */
     double neighbour_skin;
     /**
@@ -296,9 +340,61 @@ typedef struct shaketray_params {
 } shaketray_params;
 
 /**
- * Work counters of a system.
+ * What a system is and where it stands, read with `shaketray_get_info` (set `size`
+ * first): every read that cannot fail on a live handle, in one struct.
+ */
+typedef struct shaketray_info {
+    /**
+     * `sizeof(shaketray_info)`, set by the caller.
+     */
+    uint32_t size;
+    /**
+     * 1 or 2.
+     */
+    uint32_t dimension;
+    /**
+     * Whether the system holds a state it can step (false before a state is set, after
+     * a state failed to load, and after a failed step).
+     */
+    bool ready;
+    /**
+     * Particle capacity of the system's tier.
+     */
+    uint64_t capacity;
+    /**
+     * Number of particles (0 before a state is set).
+     */
+    uint64_t particles;
+    /**
+     * Of them, L particles.
+     */
+    uint64_t large;
+    /**
+     * Of them, S particles.
+     */
+    uint64_t small;
+    /**
+     * Step count n.
+     */
+    uint64_t step;
+    /**
+     * Simulated time t = n dt, s.
+     */
+    double time;
+    /**
+     * States the 1D agglutination meter has sampled (0 in 2D, or when no meter runs).
+     */
+    uint64_t meter_samples;
+} shaketray_info;
+
+/**
+ * Work counters of a system, read with `shaketray_get_counters` (set `size` first).
  */
 typedef struct shaketray_counters {
+    /**
+     * `sizeof(shaketray_counters)`, set by the caller.
+     */
+    uint32_t size;
     /**
      * Pairs in contact at the last force evaluation.
      */
@@ -335,6 +431,58 @@ typedef struct shaketray_counters {
     double placement_max_overlap;
 } shaketray_counters;
 
+/**
+ * Where the time went, in seconds of wall time, since the state was set (by a
+ * `shaketray_set_*` call or `shaketray_snapshot_restore`), as Box2D's `b2Profile` and
+ * LAMMPS's end-of-run breakdown. Read with `shaketray_get_profile` (set `size` first).
+ * Timing changes no result. On wasm32-unknown-unknown, which has no clock, every time
+ * is 0 (the counts are kept).
+ */
+typedef struct shaketray_profile {
+    /**
+     * `sizeof(shaketray_profile)`, set by the caller.
+     */
+    uint32_t size;
+    /**
+     * Steps taken through `shaketray_step`.
+     */
+    uint64_t steps;
+    /**
+     * Wall time inside `shaketray_step`, s: the three phases below, the 1D meter, and
+     * the rest (loop overhead, clock reads).
+     */
+    double step_seconds;
+    /**
+     * The neighbour check, the neighbour-list builds and the near-list filtering, s.
+     */
+    double neighbour_seconds;
+    /**
+     * The contact forces, s.
+     */
+    double force_seconds;
+    /**
+     * The half kicks, the drift and the tray friction, s.
+     */
+    double integration_seconds;
+    /**
+     * The 1D agglutination meter's sampling after each step, s (0 in 2D).
+     */
+    double meter_seconds;
+    /**
+     * Calls of `shaketray_order_parameter`.
+     */
+    uint64_t order_parameter_calls;
+    /**
+     * The time spent in them, s.
+     */
+    double order_parameter_seconds;
+    /**
+     * The `shaketray_set_*` or `shaketray_snapshot_restore` call that made the state
+     * (the random placement, for a random state), s.
+     */
+    double placement_seconds;
+} shaketray_profile;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -363,7 +511,7 @@ const char *shaketray_status_name(int32_t status);
  * The detailed message of the last failed call, with the values involved (e.g.
  * "mass m_S = -2 must be positive"): the last one on the handle `sys`, or, when `sys` is
  * NULL, the last one on the calling thread among calls that had no live handle to record
- * it on (`shaketray_new*`, `shaketray_init_in`, `shaketray_params_*`, calls given a NULL
+ * it on (`shaketray_new`, `shaketray_init_in`, `shaketray_params_*`, calls given a NULL
  * or bad handle). A successful call does not clear it; the empty string means no call
  * has failed yet. This function never records a message itself.
  *
@@ -381,26 +529,18 @@ shaketray_status shaketray_last_error(const struct shaketray_system *sys,
                                       size_t *needed);
 
 /**
- * `sizeof(shaketray_params)` as the library sees it, for bindings (Python's ctypes) to
- * check their copy of the struct.
- */
-size_t shaketray_params_size(void);
-
-/**
- * `sizeof(shaketray_counters)` as the library sees it, for bindings to check their copy.
- */
-size_t shaketray_counters_size(void);
-
-/**
  * Fill `*out` with the paper's parameters (Table 1) for `dimension` 2 (W = 40 cm) or
  * 1 (the Fig. 5 line, W = 20 cm): dt = 1e-4 s, k = 1e4 dyn/cm, A = 10 cm, nu = 2 Hz;
  * L: m = 1 g, D = 1 cm, mu = 1 g/s; S: m = 0.025 g, D = 0.5 cm, mu = 1 g/s; e_LL = 0.2,
  * e_LS = 0.5, e_SS = 0.9; the 1D window [tau, T] = [100, 200] s; automatic neighbour
- * skin, overlap limit 0.9, placement tolerance 0.01 and 100000 iterations. Change any
- * field afterwards. `*out` is caller memory (no allocation).
+ * skin, overlap limit 0.9, placement tolerance 0.01 and 100000 iterations. Set
+ * `out->size` first (`shaketray_params p = {.size = sizeof p};`); the fields within it are
+ * written, the size is left as it is. Change any field afterwards. `*out` is caller
+ * memory (no allocation).
  *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_INVALID_ARGUMENT` (dimension other than 1 or 2).
+ * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+ * `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE` or `SHAKETRAY_STATUS_INVALID_ARGUMENT`
+ * (dimension other than 1 or 2).
  */
 shaketray_status shaketray_params_default(uint32_t dimension, struct shaketray_params *out);
 
@@ -463,57 +603,6 @@ shaketray_status shaketray_new(const struct shaketray_params *params,
                                struct shaketray_system **out);
 
 /**
- * Allocate a 2D system holding the random state of area fractions (rho_L, rho_S)
- * (counts as `shaketray_counts_for_area_fractions`), placed from `seed`: the paper's
- * default case is (0.30, 0.25) with seed 1. Ownership as `shaketray_new`.
- *
- * Returns the statuses of `shaketray_new` and of `shaketray_set_area_fractions`.
- */
-shaketray_status shaketray_new_area_fractions(const struct shaketray_params *params,
-                                              double rho_large,
-                                              double rho_small,
-                                              uint64_t seed,
-                                              struct shaketray_system **out);
-
-/**
- * Allocate a system (1D or 2D) holding a random state of `n_large` L and `n_small` S
- * particles placed from `seed`. Ownership as `shaketray_new`.
- *
- * Returns the statuses of `shaketray_new` and of `shaketray_set_random`.
- */
-shaketray_status shaketray_new_random(const struct shaketray_params *params,
-                                      size_t n_large,
-                                      size_t n_small,
-                                      uint64_t seed,
-                                      struct shaketray_system **out);
-
-/**
- * Allocate a 1D system holding the unmixed block state of `n_large` L and `n_small` S
- * particles. Ownership as `shaketray_new`.
- *
- * Returns the statuses of `shaketray_new` and of `shaketray_set_block`.
- */
-shaketray_status shaketray_new_block(const struct shaketray_params *params,
-                                     size_t n_large,
-                                     size_t n_small,
-                                     struct shaketray_system **out);
-
-/**
- * Allocate a system holding an explicit state of `n` particles (see
- * `shaketray_set_explicit` for the arrays, which are copied). Ownership as
- * `shaketray_new`.
- *
- * Returns the statuses of `shaketray_new` and of `shaketray_set_explicit`.
- */
-shaketray_status shaketray_new_explicit(const struct shaketray_params *params,
-                                        size_t n,
-                                        const uint8_t *species,
-                                        const double *positions,
-                                        const double *velocities,
-                                        uint64_t step,
-                                        struct shaketray_system **out);
-
-/**
  * Make an empty system (as `shaketray_new`) in caller memory, for callers without a
  * heap: `memory` must be `memory_size` bytes, at least the size and aligned to the
  * alignment that `shaketray_system_size(params->dimension, capacity, ...)` gives. The
@@ -535,7 +624,7 @@ shaketray_status shaketray_init_in(void *memory,
                                    struct shaketray_system **out);
 
 /**
- * Release a system: free it if `shaketray_new*` allocated it; for `shaketray_init_in`
+ * Release a system: free it if `shaketray_new` allocated it; for `shaketray_init_in`
  * the memory becomes the caller's again. NULL is ignored. Using `sys` afterwards is the
  * caller's error (for an allocated handle the library may not detect it).
  *
@@ -631,70 +720,44 @@ shaketray_status shaketray_set_explicit(struct shaketray_system *sys,
 shaketray_status shaketray_step(struct shaketray_system *sys, uint64_t steps);
 
 /**
- * The dimension (1 or 2) into `*out`.
+ * What the system is and where it stands (dimension, capacity, particle counts, step,
+ * time, readiness, 1D meter samples) into `*out`; set `out->size` first
+ * (`shaketray_info info = {.size = sizeof info};`).
  *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_BAD_HANDLE`.
+ * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+ * `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE`.
  */
-shaketray_status shaketray_dimension(struct shaketray_system *sys, uint32_t *out);
-
-/**
- * The particle capacity of the system's tier into `*out`.
- *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_BAD_HANDLE`.
- */
-shaketray_status shaketray_capacity(struct shaketray_system *sys, size_t *out);
-
-/**
- * The number of particles into `*out` (0 before a state is set).
- *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_BAD_HANDLE`.
- */
-shaketray_status shaketray_particle_count(struct shaketray_system *sys, size_t *out);
-
-/**
- * The step count n into `*out`.
- *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_BAD_HANDLE`.
- */
-shaketray_status shaketray_step_count(struct shaketray_system *sys, uint64_t *out);
-
-/**
- * The simulated time t = n dt, in s, into `*out`.
- *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_BAD_HANDLE`.
- */
-shaketray_status shaketray_time(struct shaketray_system *sys, double *out);
-
-/**
- * Whether the system holds a state it can step, into `*out`.
- *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_BAD_HANDLE`.
- */
-shaketray_status shaketray_is_ready(struct shaketray_system *sys, bool *out);
+shaketray_status shaketray_get_info(const struct shaketray_system *sys, struct shaketray_info *out);
 
 /**
  * The system's parameters into `*out` (those it was created with; after
- * `shaketray_snapshot_restore`, the physical ones are the snapshot's).
+ * `shaketray_snapshot_restore`, the physical ones are the snapshot's); set `out->size`
+ * first.
  *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_BAD_HANDLE`.
+ * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+ * `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE`.
  */
-shaketray_status shaketray_get_params(struct shaketray_system *sys, struct shaketray_params *out);
+shaketray_status shaketray_get_params(const struct shaketray_system *sys,
+                                      struct shaketray_params *out);
 
 /**
- * The work counters into `*out`.
+ * The work counters into `*out`; set `out->size` first.
  *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
- * `SHAKETRAY_STATUS_BAD_HANDLE`.
+ * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+ * `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE`.
  */
-shaketray_status shaketray_get_counters(struct shaketray_system *sys,
+shaketray_status shaketray_get_counters(const struct shaketray_system *sys,
                                         struct shaketray_counters *out);
+
+/**
+ * Where the time went since the state was set (see `shaketray_profile`) into `*out`;
+ * set `out->size` first.
+ *
+ * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+ * `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE`.
+ */
+shaketray_status shaketray_get_profile(const struct shaketray_system *sys,
+                                       struct shaketray_profile *out);
 
 /**
  * Copy the positions, in cm in [0, W), particle-major (x0, y0, x1, y1, ... in 2D), into
@@ -705,7 +768,7 @@ shaketray_status shaketray_get_counters(struct shaketray_system *sys,
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL` (nothing written).
  */
-shaketray_status shaketray_copy_positions(struct shaketray_system *sys,
+shaketray_status shaketray_copy_positions(const struct shaketray_system *sys,
                                           double *buf,
                                           size_t len,
                                           size_t *needed);
@@ -717,7 +780,7 @@ shaketray_status shaketray_copy_positions(struct shaketray_system *sys,
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL` (nothing written).
  */
-shaketray_status shaketray_copy_velocities(struct shaketray_system *sys,
+shaketray_status shaketray_copy_velocities(const struct shaketray_system *sys,
                                            double *buf,
                                            size_t len,
                                            size_t *needed);
@@ -730,22 +793,24 @@ shaketray_status shaketray_copy_velocities(struct shaketray_system *sys,
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL` (nothing written).
  */
-shaketray_status shaketray_copy_species(struct shaketray_system *sys,
+shaketray_status shaketray_copy_species(const struct shaketray_system *sys,
                                         uint8_t *buf,
                                         size_t len,
                                         size_t *needed);
 
 /**
  * The order parameter Phi (Eq. 7 of the paper) on an M x M grid (M = 40 in the paper)
- * into `*out`, in [-1, 1]: positive for stripes across the oscillation, negative for
- * stripes along it. 2D only; needs 2 M^2 <= the cell capacity (M <= 64 up to 8192
- * particles).
+ * into `*out`, in [-1, 1]: near +1 for stripes parallel to the oscillation (along x),
+ * near -1 for stripes perpendicular to it (MODEL.md section 5). 2D only; needs
+ * 2 M^2 <= the cell capacity (M <= 64 up to 8192 particles).
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
  * `SHAKETRAY_STATUS_INVALID_ARGUMENT` (M = 0) or `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`.
  */
-shaketray_status shaketray_order_parameter(struct shaketray_system *sys, uint32_t m, double *out);
+shaketray_status shaketray_order_parameter(const struct shaketray_system *sys,
+                                           uint32_t m,
+                                           double *out);
 
 /**
  * The current spacing of the L particles along the 1D line, (x^L_last - x^L_first mod
@@ -755,7 +820,7 @@ shaketray_status shaketray_order_parameter(struct shaketray_system *sys, uint32_
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION` or
  * `SHAKETRAY_STATUS_NO_VALUE` (fewer than 2 L particles).
  */
-shaketray_status shaketray_large_spacing(struct shaketray_system *sys, double *out);
+shaketray_status shaketray_large_spacing(const struct shaketray_system *sys, double *out);
 
 /**
  * x_ave^L (Eq. 8), in cm, into `*out`: the mean L spacing over the steps of the window
@@ -768,7 +833,7 @@ shaketray_status shaketray_large_spacing(struct shaketray_system *sys, double *o
  * `SHAKETRAY_STATUS_NOT_READY`, `SHAKETRAY_STATUS_NO_VALUE` (no sample yet, or fewer
  * than 2 L particles) or `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` (more than 4096 L).
  */
-shaketray_status shaketray_mean_large_spacing(struct shaketray_system *sys, double *out);
+shaketray_status shaketray_mean_large_spacing(const struct shaketray_system *sys, double *out);
 
 /**
  * The MSD of the L particles relative to their centre of mass, in cm^2, averaged over
@@ -777,16 +842,7 @@ shaketray_status shaketray_mean_large_spacing(struct shaketray_system *sys, doub
  *
  * Returns the statuses of `shaketray_mean_large_spacing`.
  */
-shaketray_status shaketray_msd(struct shaketray_system *sys, double *out);
-
-/**
- * The number of states the 1D meter has sampled into `*out` (0 when it has none or
- * cannot run). 1D only.
- *
- * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
- * `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_WRONG_DIMENSION`.
- */
-shaketray_status shaketray_meter_samples(struct shaketray_system *sys, uint64_t *out);
+shaketray_status shaketray_msd(const struct shaketray_system *sys, double *out);
 
 /**
  * The 64-bit state hash (FNV-1a over the canonical state: parameters, step count, and
@@ -797,7 +853,7 @@ shaketray_status shaketray_meter_samples(struct shaketray_system *sys, uint64_t 
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
  * `SHAKETRAY_STATUS_BAD_HANDLE`.
  */
-shaketray_status shaketray_state_hash(struct shaketray_system *sys, uint64_t *out);
+shaketray_status shaketray_state_hash(const struct shaketray_system *sys, uint64_t *out);
 
 /**
  * Write a snapshot of the whole state into `buf` (`len` bytes): the kernel's snapshot
@@ -811,7 +867,7 @@ shaketray_status shaketray_state_hash(struct shaketray_system *sys, uint64_t *ou
  * `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_NOT_READY` (no state to write) or
  * `SHAKETRAY_STATUS_BUFFER_TOO_SMALL`.
  */
-shaketray_status shaketray_snapshot_write(struct shaketray_system *sys,
+shaketray_status shaketray_snapshot_write(const struct shaketray_system *sys,
                                           uint8_t *buf,
                                           size_t len,
                                           size_t *size);
@@ -854,7 +910,7 @@ shaketray_status shaketray_snapshot_restore(struct shaketray_system *sys,
  * particles: no meter runs), `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` (more L particles than
  * the meter holds) or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL`.
  */
-shaketray_status shaketray_meter_write(struct shaketray_system *sys,
+shaketray_status shaketray_meter_write(const struct shaketray_system *sys,
                                        uint8_t *buf,
                                        size_t len,
                                        size_t *size);

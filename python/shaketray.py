@@ -2,11 +2,16 @@
 
     from shaketray import Simulation
 
-    sim = Simulation(area_fractions=(0.30, 0.25), seed=1)   # the paper's default case
+    sim = Simulation().set_area_fractions(0.30, 0.25, seed=1)   # the paper's default case
     sim.step(1000)
     print(sim.time, sim.order_parameter(40), hex(sim.state_hash))
     x = sim.positions          # numpy array (N, 2), cm
     v = sim.velocities         # numpy array (N, 2), cm/s
+
+As the C ABI, a system is made one way: Simulation(params, capacity) makes an empty one,
+and one of set_area_fractions / set_random / set_block / set_state / restore gives it a
+state (each returns the Simulation, so the calls chain). Simulation.from_snapshot is the
+one shortcut: it reads the dimension and particle count from the snapshot's header.
 
 Every failure raises ShaketrayError carrying the library's status and detailed message.
 
@@ -48,6 +53,7 @@ __all__ = [
     "Params",
     "SpeciesParams",
     "default_params",
+    "counts_for_area_fractions",
     "version",
     "library_path",
     "LARGE",
@@ -76,6 +82,7 @@ _STATUS_NAMES = [
     "BAD_HANDLE",
     "OUT_OF_MEMORY",
     "PANIC",
+    "UNKNOWN_STRUCT_SIZE",
 ]
 #: Status codes by name, e.g. STATUS["INVALID_PARAMS"] == 3.
 STATUS = {name: code for code, name in enumerate(_STATUS_NAMES)}
@@ -98,12 +105,20 @@ class SpeciesParams(Structure):
     _fields_ = [("mass", c_double), ("diameter", c_double), ("tray_friction", c_double)]
 
 
-class Params(Structure):
+class _Sized(Structure):
+    """A struct that starts with its size (include/shaketray.h, "Structs"): made with
+    size = sizeof this module's struct, which the library reads and writes, no more."""
+
+    def __init__(self, **fields):
+        super().__init__(size=ctypes.sizeof(type(self)), **fields)
+
+
+class Params(_Sized):
     """shaketray_params (see include/shaketray.h for every field's meaning and unit).
     Make one with default_params() and change fields; species[0] is L, species[1] is S."""
 
     _fields_ = [
-        ("internal_cookie", c_uint32),
+        ("size", c_uint32),
         ("dimension", c_uint32),
         ("box_size", c_double),
         ("dt", c_double),
@@ -126,8 +141,9 @@ class Params(Structure):
         return other
 
 
-class _Counters(Structure):
+class _Counters(_Sized):
     _fields_ = [
+        ("size", c_uint32),
         ("contacts", c_uint64),
         ("listed_pairs", c_uint64),
         ("neighbour_builds", c_uint64),
@@ -137,6 +153,40 @@ class _Counters(Structure):
         ("placement_iterations", c_uint64),
         ("placement_max_overlap", c_double),
     ]
+
+
+class _Info(_Sized):
+    _fields_ = [
+        ("size", c_uint32),
+        ("dimension", c_uint32),
+        ("ready", c_bool),
+        ("capacity", c_uint64),
+        ("particles", c_uint64),
+        ("large", c_uint64),
+        ("small", c_uint64),
+        ("step", c_uint64),
+        ("time", c_double),
+        ("meter_samples", c_uint64),
+    ]
+
+
+class _Profile(_Sized):
+    _fields_ = [
+        ("size", c_uint32),
+        ("steps", c_uint64),
+        ("step_seconds", c_double),
+        ("neighbour_seconds", c_double),
+        ("force_seconds", c_double),
+        ("integration_seconds", c_double),
+        ("meter_seconds", c_double),
+        ("order_parameter_calls", c_uint64),
+        ("order_parameter_seconds", c_double),
+        ("placement_seconds", c_double),
+    ]
+
+
+def _as_dict(struct):
+    return {name: getattr(struct, name) for name, _ in struct._fields_ if name != "size"}
 
 
 _LIBRARY_NAMES = {"darwin": "libshaketray.dylib", "win32": "shaketray.dll"}
@@ -180,8 +230,6 @@ def _load():
         "shaketray_status_message": (c_char_p, [c_int32]),
         "shaketray_status_name": (c_char_p, [c_int32]),
         "shaketray_last_error": (S, [sys_p, P(c_char), c_size_t, P(c_size_t)]),
-        "shaketray_params_size": (c_size_t, []),
-        "shaketray_counters_size": (c_size_t, []),
         "shaketray_params_default": (S, [c_uint32, P(Params)]),
         "shaketray_params_validate": (S, [P(Params)]),
         "shaketray_counts_for_area_fractions": (
@@ -199,14 +247,10 @@ def _load():
             [sys_p, c_size_t, P(c_uint8), P(c_double), P(c_double), c_uint64],
         ),
         "shaketray_step": (S, [sys_p, c_uint64]),
-        "shaketray_dimension": (S, [sys_p, P(c_uint32)]),
-        "shaketray_capacity": (S, [sys_p, P(c_size_t)]),
-        "shaketray_particle_count": (S, [sys_p, P(c_size_t)]),
-        "shaketray_step_count": (S, [sys_p, P(c_uint64)]),
-        "shaketray_time": (S, [sys_p, P(c_double)]),
-        "shaketray_is_ready": (S, [sys_p, P(c_bool)]),
+        "shaketray_get_info": (S, [sys_p, P(_Info)]),
         "shaketray_get_params": (S, [sys_p, P(Params)]),
         "shaketray_get_counters": (S, [sys_p, P(_Counters)]),
+        "shaketray_get_profile": (S, [sys_p, P(_Profile)]),
         "shaketray_copy_positions": (S, [sys_p, P(c_double), c_size_t, P(c_size_t)]),
         "shaketray_copy_velocities": (S, [sys_p, P(c_double), c_size_t, P(c_size_t)]),
         "shaketray_copy_species": (S, [sys_p, P(c_uint8), c_size_t, P(c_size_t)]),
@@ -214,7 +258,6 @@ def _load():
         "shaketray_large_spacing": (S, [sys_p, P(c_double)]),
         "shaketray_mean_large_spacing": (S, [sys_p, P(c_double)]),
         "shaketray_msd": (S, [sys_p, P(c_double)]),
-        "shaketray_meter_samples": (S, [sys_p, P(c_uint64)]),
         "shaketray_state_hash": (S, [sys_p, P(c_uint64)]),
         "shaketray_snapshot_write": (S, [sys_p, P(c_uint8), c_size_t, P(c_size_t)]),
         "shaketray_snapshot_restore": (S, [sys_p, P(c_uint8), c_size_t]),
@@ -225,12 +268,6 @@ def _load():
         fn = getattr(lib, name)
         fn.restype = restype
         fn.argtypes = argtypes
-    for ours, theirs in [(Params, lib.shaketray_params_size()), (_Counters, lib.shaketray_counters_size())]:
-        if ctypes.sizeof(ours) != theirs:
-            raise ImportError(
-                f"{path}: {ours.__name__} is {theirs} bytes in the library, "
-                f"{ctypes.sizeof(ours)} here: this module does not match the library"
-            )
     return lib, path
 
 
@@ -272,6 +309,15 @@ def default_params(dimension=2, **fields):
     return p
 
 
+def counts_for_area_fractions(rho_l, rho_s, params=None):
+    """(N_L, N_S) of area fractions (rho_L, rho_S) in 2D (611 and 2037 for the paper's
+    default (0.30, 0.25) at W = 40), under `params` (default: default_params(2))."""
+    p = default_params(2) if params is None else params
+    n_l, n_s = c_size_t(), c_size_t()
+    _check(_lib.shaketray_counts_for_area_fractions(byref(p), rho_l, rho_s, byref(n_l), byref(n_s)))
+    return n_l.value, n_s.value
+
+
 def _f64_array(values, count, name):
     a = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
     if a.size != count:
@@ -280,87 +326,31 @@ def _f64_array(values, count, name):
 
 
 class Simulation:
-    """One simulated system (a handle of the C library). Give at most one initial state:
+    """One simulated system (a handle of the C library), made empty: give it a state with
+    set_area_fractions(), set_random(), set_block(), set_state() or restore(), each of
+    which returns the Simulation:
 
-    - area_fractions=(rho_L, rho_S): the random 2D state, from `seed`;
-    - counts=(N_L, N_S): a random state (1D or 2D), from `seed`;
-    - block=(N_L, N_S): the 1D unmixed block state;
-    - species=, positions=, velocities= (and step=): an explicit state (arrays of N codes,
-      N x D cm and N x D cm/s);
-    - none: an empty system of `capacity` particles, e.g. to restore a snapshot into.
+        sim = Simulation().set_area_fractions(0.30, 0.25, seed=1)
 
     `params` (a Params, default: default_params(dimension)) sets the model; `dimension`
-    is used only when params is not given.
+    is used only when params is not given. `capacity` is the number of particles it must
+    hold, rounded up to the library's tier (at least 8192 in 2D and 4096 in 1D).
     """
 
-    def __init__(
-        self,
-        params=None,
-        *,
-        area_fractions=None,
-        counts=None,
-        block=None,
-        species=None,
-        positions=None,
-        velocities=None,
-        step=0,
-        seed=1,
-        dimension=2,
-        capacity=None,
-    ):
+    def __init__(self, params=None, capacity=0, *, dimension=2):
         self._handle = None
-        given = [
-            name
-            for name, value in [
-                ("area_fractions", area_fractions),
-                ("counts", counts),
-                ("block", block),
-                ("species", species),
-            ]
-            if value is not None
-        ]
-        if len(given) > 1:
-            raise TypeError(f"give one initial state, not {' and '.join(given)}")
         if params is None:
             params = default_params(dimension)
         self._params_in = params.copy()
-        if capacity is None:
-            capacity = self._capacity_for(area_fractions, counts, block, species)
         handle = c_void_p()
         _check(_lib.shaketray_new(byref(self._params_in), capacity, byref(handle)))
         self._handle = handle
-        if area_fractions is not None:
-            rho_l, rho_s = area_fractions
-            self._call(_lib.shaketray_set_area_fractions, c_double(rho_l), c_double(rho_s), seed)
-        elif counts is not None:
-            self._call(_lib.shaketray_set_random, counts[0], counts[1], seed)
-        elif block is not None:
-            self._call(_lib.shaketray_set_block, block[0], block[1])
-        elif species is not None:
-            self.set_state(species, positions, velocities, step)
-
-    def _capacity_for(self, area_fractions, counts, block, species):
-        if area_fractions is not None:
-            n_l, n_s = c_size_t(), c_size_t()
-            rho_l, rho_s = area_fractions
-            _check(
-                _lib.shaketray_counts_for_area_fractions(
-                    byref(self._params_in), rho_l, rho_s, byref(n_l), byref(n_s)
-                )
-            )
-            return n_l.value + n_s.value
-        if counts is not None:
-            return int(counts[0]) + int(counts[1])
-        if block is not None:
-            return int(block[0]) + int(block[1])
-        if species is not None:
-            return len(species)
-        return 0
 
     @classmethod
     def from_snapshot(cls, data, params=None):
-        """A new system restored from snapshot bytes (its dimension and particle count are
-        read from the snapshot header; `params` supplies the meter window)."""
+        """A new system restored from snapshot bytes, its dimension and particle count
+        read from the snapshot's header (`params` supplies the meter window): the one
+        shortcut, as the caller would otherwise parse the header."""
         data = bytes(data)
         if len(data) < 32:
             raise ShaketrayError(STATUS["SNAPSHOT_TRUNCATED"], "snapshot is truncated")
@@ -368,9 +358,7 @@ class Simulation:
         count, = struct.unpack_from("<Q", data, 24)
         if params is None and dimension in (1, 2):
             params = default_params(dimension)
-        sim = cls(params, dimension=dimension, capacity=min(count, 2**62))
-        sim.restore(data)
-        return sim
+        return cls(params, min(count, 2**62), dimension=dimension).restore(data)
 
     # -- lifetime -------------------------------------------------------------------------
 
@@ -406,10 +394,31 @@ class Simulation:
         self._call(fn, byref(out))
         return out.value
 
+    def _info(self):
+        info = _Info()
+        self._call(_lib.shaketray_get_info, byref(info))
+        return info
+
     # -- state ----------------------------------------------------------------------------
 
+    def set_area_fractions(self, rho_l, rho_s, seed=1):
+        """Replace the state by the random 2D state of area fractions (rho_L, rho_S)."""
+        self._call(_lib.shaketray_set_area_fractions, c_double(rho_l), c_double(rho_s), seed)
+        return self
+
+    def set_random(self, n_large, n_small, seed=1):
+        """Replace the state by a random state of N_L and N_S particles (1D or 2D)."""
+        self._call(_lib.shaketray_set_random, n_large, n_small, seed)
+        return self
+
+    def set_block(self, n_large, n_small):
+        """Replace the state by the 1D unmixed block state of N_L and N_S particles."""
+        self._call(_lib.shaketray_set_block, n_large, n_small)
+        return self
+
     def set_state(self, species, positions, velocities, step=0):
-        """Replace the state by an explicit one (copied)."""
+        """Replace the state by an explicit one (copied): N species codes, N x D positions
+        (cm) and N x D velocities (cm/s), at step `step`."""
         codes = np.ascontiguousarray(species, dtype=np.uint8).reshape(-1)
         n = codes.size
         d = self.dimension
@@ -423,6 +432,7 @@ class Simulation:
             v.ctypes.data_as(POINTER(c_double)),
             step,
         )
+        return self
 
     def step(self, steps=1):
         """Advance `steps` time steps."""
@@ -431,15 +441,21 @@ class Simulation:
         self._call(_lib.shaketray_step, steps)
 
     @property
+    def info(self):
+        """What the system is and where it stands (shaketray_info), as a dict: dimension,
+        ready, capacity, particles, large, small, step, time (s), meter_samples."""
+        return _as_dict(self._info())
+
+    @property
     def dimension(self):
-        return self._get(_lib.shaketray_dimension, c_uint32)
+        return self._info().dimension
 
     @property
     def capacity(self):
-        return self._get(_lib.shaketray_capacity, c_size_t)
+        return self._info().capacity
 
     def __len__(self):
-        return self._get(_lib.shaketray_particle_count, c_size_t)
+        return self._info().particles
 
     @property
     def n_particles(self):
@@ -447,16 +463,16 @@ class Simulation:
 
     @property
     def step_count(self):
-        return self._get(_lib.shaketray_step_count, c_uint64)
+        return self._info().step
 
     @property
     def time(self):
         """Simulated time, s."""
-        return self._get(_lib.shaketray_time, c_double)
+        return self._info().time
 
     @property
     def ready(self):
-        return self._get(_lib.shaketray_is_ready, c_bool)
+        return self._info().ready
 
     @property
     def params(self):
@@ -470,7 +486,17 @@ class Simulation:
         """Work counters, as a dict."""
         c = _Counters()
         self._call(_lib.shaketray_get_counters, byref(c))
-        return {name: getattr(c, name) for name, _ in _Counters._fields_}
+        return _as_dict(c)
+
+    @property
+    def profile(self):
+        """Where the time went since the state was set (shaketray_profile), as a dict of
+        seconds per phase (neighbour_seconds, force_seconds, integration_seconds, ...) and
+        counts (steps, order_parameter_calls). All times are 0 where the library has no
+        clock (wasm32)."""
+        t = _Profile()
+        self._call(_lib.shaketray_get_profile, byref(t))
+        return _as_dict(t)
 
     def _copy(self, fn, dtype, ctype):
         handle = self._live()
@@ -521,8 +547,8 @@ class Simulation:
 
     @property
     def meter_samples(self):
-        """States the 1D meter has sampled."""
-        return self._get(_lib.shaketray_meter_samples, c_uint64)
+        """States the 1D meter has sampled (0 in 2D)."""
+        return self._info().meter_samples
 
     @property
     def state_hash(self):
@@ -539,6 +565,7 @@ class Simulation:
         """Replace the state by a snapshot; a refused one changes nothing."""
         buf = np.frombuffer(bytes(data), dtype=np.uint8)
         self._call(_lib.shaketray_snapshot_restore, buf.ctypes.data_as(POINTER(c_uint8)), buf.size)
+        return self
 
     def meter_state(self):
         """The 1D meter's running sums as bytes: saved with a snapshot of the same step,
@@ -551,6 +578,7 @@ class Simulation:
         (same window, saved at this step); a refused state changes nothing."""
         buf = np.frombuffer(bytes(data), dtype=np.uint8)
         self._call(_lib.shaketray_meter_restore, buf.ctypes.data_as(POINTER(c_uint8)), buf.size)
+        return self
 
     def __repr__(self):
         if self._handle is None:
@@ -564,7 +592,7 @@ class Simulation:
 if __name__ == "__main__":
     # The default case, printed as the C and C++ examples print it.
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
-    sim = Simulation(area_fractions=(0.30, 0.25), seed=1)
+    sim = Simulation().set_area_fractions(0.30, 0.25, seed=1)
     sim.step(steps)
     print(f"shaketray {version()} (Python): {len(sim)} particles, {steps} steps, t = {sim.time:g} s")
     print(f"phi_m40 = {sim.order_parameter(40)!r}")

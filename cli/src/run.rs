@@ -22,7 +22,9 @@ use crate::files::{create_dir, read_csv, read_json, remove_if_present, write_ato
 use crate::plot::{Curve, Figure, Format, Series, Snapshot};
 use crate::progress::{Progress, Style};
 use crate::setup::Setup;
-use crate::simulate::{simulate_plan, Initial, Observer, Outcome, Particle, Plan, Sample, Saved};
+use crate::simulate::{
+    simulate_plan, Initial, Observer, Outcome, Particle, Plan, Sample, Saved, Timing,
+};
 use crate::Failure;
 
 /// Every model parameter of MODEL.md and the run protocol; unset flags take the paper's
@@ -471,6 +473,44 @@ impl Performance {
     }
 }
 
+/// `summary.json`'s `timing`: where the wall time went, s, as LAMMPS's end-of-run
+/// breakdown. The kernel's phases (neighbour lists, forces, integration) and the CLI's
+/// (placement, Phi or the 1D meter, outputs, checkpoints); `other_s` is the rest of
+/// `wall_s` (the run loop, progress). Of this process only: a resumed run counts from the
+/// resume.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TimingJson {
+    pub placement_s: f64,
+    pub neighbour_s: f64,
+    pub force_s: f64,
+    pub integration_s: f64,
+    pub phi_s: f64,
+    pub meter_s: f64,
+    pub output_s: f64,
+    pub checkpoint_s: f64,
+    pub other_s: f64,
+    pub wall_s: f64,
+}
+
+impl From<Timing> for TimingJson {
+    fn from(t: Timing) -> Self {
+        let p = t.phases;
+        let known = t.placement_s + p.total() + t.phi_s + t.meter_s + t.output_s + t.checkpoint_s;
+        TimingJson {
+            placement_s: t.placement_s,
+            neighbour_s: p.neighbours,
+            force_s: p.forces,
+            integration_s: p.integration,
+            phi_s: t.phi_s,
+            meter_s: t.meter_s,
+            output_s: t.output_s,
+            checkpoint_s: t.checkpoint_s,
+            other_s: (t.wall_s - known).max(0.0),
+            wall_s: t.wall_s,
+        }
+    }
+}
+
 /// `summary.json` of a run.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunSummary {
@@ -481,6 +521,9 @@ pub struct RunSummary {
     pub results: Results,
     pub counters: CountersJson,
     pub performance: Performance,
+    /// Where this process's wall time went (absent in summaries of older versions).
+    #[serde(default)]
+    pub timing: Option<TimingJson>,
     /// Data files, relative to the run folder.
     pub series: String,
     pub snapshots: Vec<SnapshotEntry>,
@@ -1129,6 +1172,7 @@ pub fn execute_full(
         results: Results::of(&outcome),
         counters: outcome.counters.into(),
         performance: Performance::of(&outcome),
+        timing: Some(outcome.timing.into()),
         series: series_name.into(),
         snapshots: w.snapshots,
         initial_state: extras.initial.as_ref().map(|i| i.0.clone()),

@@ -12,8 +12,8 @@
 use std::time::Instant;
 
 use shaketray_kernel::{
-    AgglutinationMeter, Counters, Counts, ExplicitState, Params, PlacementOptions, PlacementReport,
-    Species, System,
+    AgglutinationMeter, Counters, Counts, ExplicitState, Params, PhaseTimes, PlacementOptions,
+    PlacementReport, Species, Stopwatch, System,
 };
 
 use crate::setup::Setup;
@@ -160,6 +160,33 @@ fn combined(c: Counters, from: Option<&Saved>) -> Counters {
     }
 }
 
+/// Where a run's wall time went, s: the kernel's phases (timed by the kernel's clock hook,
+/// which changes no result) and the CLI's own. Of this process only: a run continued from
+/// a checkpoint counts from the resume.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timing {
+    /// Building the initial state (the 2D placement, the 1D block) or restoring the
+    /// checkpoint's.
+    pub placement_s: f64,
+    /// The kernel's neighbour checks and list builds, contact forces, and integration.
+    pub phases: PhaseTimes,
+    /// Phi sampling (2D).
+    pub phi_s: f64,
+    /// The 1D meter and L-spacing samples.
+    pub meter_s: f64,
+    /// The observer's outputs: the series CSV lines, snapshot CSVs and pictures.
+    pub output_s: f64,
+    /// Checkpoints: the kernel snapshot and writing the file.
+    pub checkpoint_s: f64,
+    /// This process's wall time of the run, all of the above included.
+    pub wall_s: f64,
+}
+
+/// Seconds since `start`.
+fn since(start: Instant) -> f64 {
+    start.elapsed().as_secs_f64()
+}
+
 /// What a finished run reports.
 #[derive(Clone, Debug)]
 pub struct Outcome {
@@ -178,6 +205,7 @@ pub struct Outcome {
     pub window_samples: u64,
     pub counters: Counters,
     pub wall_time_s: f64,
+    pub timing: Timing,
 }
 
 impl Outcome {
@@ -578,6 +606,7 @@ trait Observation<const D: usize> {
 /// The 2D observation: Phi on an M x M grid at each sample step.
 struct Phi {
     m: usize,
+    seconds: f64,
 }
 
 impl Observation<2> for Phi {
@@ -589,7 +618,9 @@ impl Observation<2> for Phi {
         n: u64,
     ) -> Result<(), Failure> {
         if lp.is_sample(n) {
+            let started = Instant::now();
             let phi = sys.order_parameter(self.m).map_err(Failure::Kernel)?;
+            self.seconds += since(started);
             lp.add_phi(n, phi);
             observer.sample(&Sample::Phi {
                 step: n,
@@ -610,6 +641,7 @@ impl Observation<2> for Phi {
 struct Line<const L: usize> {
     meter: AgglutinationMeter<L>,
     large: usize,
+    seconds: f64,
 }
 
 impl<const L: usize> Observation<1> for Line<L> {
@@ -623,9 +655,13 @@ impl<const L: usize> Observation<1> for Line<L> {
         if self.large < 2 {
             return Ok(());
         }
+        let started = Instant::now();
         self.meter.sample(&*sys).map_err(Failure::Kernel)?;
+        self.seconds += since(started);
         if lp.is_sample(n) {
+            let started = Instant::now();
             let spacing = sys.large_spacing().map_err(Failure::Kernel)?;
+            self.seconds += since(started);
             observer.sample(&Sample::Line {
                 step: n,
                 t: sys.time(),
@@ -656,6 +692,7 @@ impl<const L: usize> Observation<1> for Line<L> {
 
 /// The run loop both dimensions share: the observations and snapshots of each event step,
 /// progress, checkpoints when due, and the steps in between. Returns the final step.
+#[allow(clippy::too_many_arguments)]
 fn drive<const D: usize, const N: usize, const G: usize, const P: usize>(
     sys: &mut System<D, N, G, P>,
     lp: &mut RunLoop,
@@ -664,36 +701,66 @@ fn drive<const D: usize, const N: usize, const G: usize, const P: usize>(
     report: Option<PlacementReport>,
     start: Instant,
     what: &mut impl Observation<D>,
+    timing: &mut Timing,
 ) -> Result<u64, Failure> {
     let mut n = sys.step_count();
     // A continued run has made the observations of its first step already.
     let mut observe = run.from.is_none();
-    loop {
+    let mut output = Timed {
+        inner: observer,
+        seconds: 0.0,
+    };
+    let clock = || since(start);
+    let result = loop {
         if observe {
-            what.observe(sys, lp, observer, n)?;
+            what.observe(sys, lp, &mut output, n)?;
             let snapshot = lp.take_snapshot(n);
             let dump = lp.is_dump(n);
             if snapshot || dump {
+                let started = Instant::now();
                 let particles = particles_of(&*sys);
                 if snapshot {
-                    observer.snapshot(sys.time(), &particles)?;
+                    output.inner.snapshot(sys.time(), &particles)?;
                 }
                 if dump {
-                    observer.dump(n, sys.time(), &particles)?;
+                    output.inner.dump(n, sys.time(), &particles)?;
                 }
+                output.seconds += since(started);
             }
         }
         observe = true;
-        observer.progress(n, lp.end);
+        output.inner.progress(n, lp.end);
         if n >= lp.end {
-            return Ok(n);
+            break Ok(n);
         }
-        if observer.checkpoint_due(n) {
-            observer.checkpoint(&save(&*sys, what.saved_state()?, lp, run, report, start)?)?;
+        if output.inner.checkpoint_due(n) {
+            let started = Instant::now();
+            let saved = save(&*sys, what.saved_state()?, lp, run, report, start)?;
+            output.inner.checkpoint(&saved)?;
+            timing.checkpoint_s += since(started);
         }
         let next = what.next(lp, n);
-        sys.step(next - n).map_err(Failure::Kernel)?;
+        let mut stopwatch = Stopwatch::start(clock, &mut timing.phases);
+        sys.step_timed(next - n, &mut stopwatch)
+            .map_err(Failure::Kernel)?;
         n = next;
+    };
+    timing.output_s += output.seconds;
+    result
+}
+
+/// The observer's samples, timed (the output they write: CSV lines).
+struct Timed<'a> {
+    inner: &'a mut dyn Observer,
+    seconds: f64,
+}
+
+impl Observer for Timed<'_> {
+    fn sample(&mut self, sample: &Sample) -> Result<(), Failure> {
+        let started = Instant::now();
+        let result = self.inner.sample(sample);
+        self.seconds += since(started);
+        result
     }
 }
 
@@ -705,6 +772,7 @@ fn run_2d<const N: usize, const G: usize, const P: usize>(
     let setup = run.setup;
     let mut sys = zeroed_system::<2, N, G, P>();
     let mut lp = run.run_loop()?;
+    let mut timing = Timing::default();
     let report = match (run.from, run.plan.initial) {
         (Some(saved), _) => {
             restore(&mut *sys, &run, saved)?;
@@ -729,7 +797,12 @@ fn run_2d<const N: usize, const G: usize, const P: usize>(
             Some(report)
         }
     };
+    timing.placement_s = since(start);
     observer.start(run.from)?;
+    let mut phi = Phi {
+        m: setup.cells,
+        seconds: 0.0,
+    };
     let n = drive(
         &mut *sys,
         &mut lp,
@@ -737,8 +810,11 @@ fn run_2d<const N: usize, const G: usize, const P: usize>(
         observer,
         report,
         start,
-        &mut Phi { m: setup.cells },
+        &mut phi,
+        &mut timing,
     )?;
+    timing.phi_s = phi.seconds;
+    timing.wall_s = since(start);
     Ok(Outcome {
         counts: run.counts,
         placement: report,
@@ -752,6 +828,7 @@ fn run_2d<const N: usize, const G: usize, const P: usize>(
         window_samples: 0,
         counters: combined(sys.counters(), run.from),
         wall_time_s: wall_time(run.from, start),
+        timing,
     })
 }
 
@@ -764,6 +841,7 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
     let counts = run.counts;
     let mut sys = zeroed_system::<1, N, G, P>();
     let mut lp = run.run_loop()?;
+    let mut timing = Timing::default();
     let meter = match run.from {
         Some(saved) => {
             restore(&mut *sys, &run, saved)?;
@@ -783,12 +861,25 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
                 .map_err(Failure::Kernel)?
         }
     };
+    timing.placement_s = since(start);
     observer.start(run.from)?;
     let mut line = Line {
         meter,
         large: counts.large,
+        seconds: 0.0,
     };
-    let n = drive(&mut *sys, &mut lp, &run, observer, None, start, &mut line)?;
+    let n = drive(
+        &mut *sys,
+        &mut lp,
+        &run,
+        observer,
+        None,
+        start,
+        &mut line,
+        &mut timing,
+    )?;
+    timing.meter_s = line.seconds;
+    timing.wall_s = since(start);
     let meter = line.meter;
     Ok(Outcome {
         counts,
@@ -803,6 +894,7 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
         window_samples: meter.samples(),
         counters: combined(sys.counters(), run.from),
         wall_time_s: wall_time(run.from, start),
+        timing,
     })
 }
 

@@ -90,6 +90,7 @@ fn summary_without_timing(dir: &Path) -> Value {
         serde_json::from_slice(&fs::read(dir.join("summary.json")).unwrap()).unwrap();
     let o = s.as_object_mut().unwrap();
     assert!(o.remove("performance").is_some());
+    assert!(o.remove("timing").is_some());
     s
 }
 

@@ -127,6 +127,26 @@ fn run_2d_writes_phi_snapshots_and_summary() {
         .unwrap()
         .starts_with("0x"));
     assert!(s["performance"]["steps_per_second"].as_f64().unwrap() > 0.0);
+    // Where the time went: the kernel's phases and the CLI's, within the wall time.
+    let t = &s["timing"];
+    let secs = |k: &str| t[k].as_f64().unwrap_or_else(|| panic!("timing.{k}"));
+    assert!(secs("force_s") > 0.0 && secs("neighbour_s") > 0.0 && secs("integration_s") > 0.0);
+    assert!(secs("placement_s") > 0.0 && secs("phi_s") > 0.0 && secs("output_s") > 0.0);
+    let parts: f64 = [
+        "placement_s",
+        "neighbour_s",
+        "force_s",
+        "integration_s",
+        "phi_s",
+    ]
+    .iter()
+    .chain(&["meter_s", "output_s", "checkpoint_s", "other_s"])
+    .map(|k| secs(k))
+    .sum();
+    assert!(
+        (parts - secs("wall_s")).abs() < 1e-6 * secs("wall_s").max(1.0),
+        "{t}"
+    );
     assert!(is_png(&out.join("snapshots/t0000.0.png")));
     assert!(is_png(&out.join("snapshots/t0000.1.png")));
     // The same run again gives the same state.
@@ -182,7 +202,7 @@ fn bad_arguments_give_a_message_and_a_non_zero_exit() {
         ),
         (
             &["run", "--rho-l", "0.6", "--rho-s", "0.5", "--out", o],
-            "area fraction",
+            "rho_L + rho_S = 0.6 + 0.5 = 1.1",
         ),
         (
             &["run", "--e-ll", "1.5", "--out", o],

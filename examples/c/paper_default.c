@@ -29,22 +29,26 @@ static void check(shaketray_status status, const shaketray_system *sys, const ch
 
 int main(int argc, char **argv) {
     uint64_t steps = argc > 1 ? strtoull(argv[1], NULL, 10) : 1000;
-    shaketray_params params;
+    /* Every struct carries its size (the header's "Structs"). */
+    shaketray_params params = {.size = sizeof params};
+    shaketray_info info = {.size = sizeof info};
     shaketray_system *sys = NULL;
-    size_t count = 0;
-    double time = 0.0, phi = 0.0;
+    size_t n_large = 0, n_small = 0;
+    double phi = 0.0;
     uint64_t hash = 0;
 
     check(shaketray_params_default(2, &params), NULL, "params");
-    check(shaketray_new_area_fractions(&params, 0.30, 0.25, 1, &sys), NULL, "create");
+    check(shaketray_counts_for_area_fractions(&params, 0.30, 0.25, &n_large, &n_small), NULL,
+          "counts");
+    check(shaketray_new(&params, n_large + n_small, &sys), NULL, "create");
+    check(shaketray_set_area_fractions(sys, 0.30, 0.25, 1), sys, "place");
     check(shaketray_step(sys, steps), sys, "step");
-    check(shaketray_particle_count(sys, &count), sys, "count");
-    check(shaketray_time(sys, &time), sys, "time");
+    check(shaketray_get_info(sys, &info), sys, "info");
     check(shaketray_order_parameter(sys, 40, &phi), sys, "phi");
     check(shaketray_state_hash(sys, &hash), sys, "hash");
 
-    printf("shaketray %s (C): %zu particles, %" PRIu64 " steps, t = %g s\n", shaketray_version(),
-           count, steps, time);
+    printf("shaketray %s (C): %" PRIu64 " particles, %" PRIu64 " steps, t = %g s\n",
+           shaketray_version(), info.particles, info.step, info.time);
     printf("phi_m40 = %.17g\n", phi);
     printf("hash = 0x%016" PRIx64 "\n", hash);
     check(shaketray_free(sys), NULL, "free");

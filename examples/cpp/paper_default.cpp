@@ -17,7 +17,10 @@ int main(int argc, char **argv) {
     uint64_t steps = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 1000;
     try {
         shaketray_params params = shaketray::default_params(2);
-        shaketray::System sys = shaketray::System::area_fractions(params, 0.30, 0.25, 1);
+        std::pair<size_t, size_t> counts =
+            shaketray::counts_for_area_fractions(params, 0.30, 0.25);
+        shaketray::System sys(params, counts.first + counts.second);
+        sys.set_area_fractions(0.30, 0.25, 1);
         sys.step(steps);
         std::printf("shaketray %s (C++): %zu particles, %" PRIu64 " steps, t = %g s\n",
                     shaketray_version(), sys.size(), sys.step_count(), sys.time());
@@ -26,7 +29,7 @@ int main(int argc, char **argv) {
 
         // A snapshot round trip continues bit-identically.
         std::vector<uint8_t> snap = sys.snapshot();
-        shaketray::System copy = shaketray::System::area_fractions(params, 0.01, 0.01, 2);
+        shaketray::System copy(params, sys.size());
         copy.restore(snap);
         if (copy.state_hash() != sys.state_hash()) {
             std::fprintf(stderr, "snapshot round trip changed the state\n");
@@ -36,7 +39,7 @@ int main(int argc, char **argv) {
         // Errors are exceptions carrying the library's message.
         params.species[SHAKETRAY_SPECIES_SMALL].mass = -2.0;
         try {
-            shaketray::System::area_fractions(params, 0.30, 0.25, 1);
+            shaketray::System refused(params, sys.size());
             std::fprintf(stderr, "negative mass was accepted\n");
             return 1;
         } catch (const shaketray::Error &e) {

@@ -10,8 +10,8 @@
 use core::alloc::Layout;
 
 use shaketray_kernel::{
-    AgglutinationMeter, Counters, Counts, Error, ExplicitState, Params, PlacementOptions,
-    PlacementReport, Species, System,
+    AgglutinationMeter, Counters, Counts, Error, ExplicitState, Params, PhaseTimes,
+    PlacementOptions, PlacementReport, Species, Stopwatch, System,
 };
 
 use crate::message::{fail, Failure, Message};
@@ -45,14 +45,45 @@ pub(crate) struct Config {
 pub(crate) struct Head {
     pub(crate) magic: u64,
     pub(crate) tier: u32,
-    /// Allocated by `shaketray_new*` (freed by `shaketray_free`), or in caller memory.
+    /// Allocated by `shaketray_new` (freed by `shaketray_free`), or in caller memory.
     pub(crate) owned: bool,
     /// A panic was caught during a call on this handle; it refuses further calls.
     pub(crate) poisoned: bool,
     pub(crate) config: Config,
     pub(crate) placement: PlacementReport,
+    /// Where the time went since the state was set (`shaketray_get_profile`).
+    pub(crate) profile: Profile,
     /// Message of the last failed call on this handle.
     pub(crate) error: Message,
+}
+
+/// The handle's timing, in seconds (see `shaketray_profile`).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Profile {
+    pub(crate) steps: u64,
+    pub(crate) step: f64,
+    pub(crate) phases: PhaseTimes,
+    pub(crate) meter: f64,
+    pub(crate) order_parameter_calls: u64,
+    pub(crate) order_parameter: f64,
+    pub(crate) placement: f64,
+}
+
+/// Seconds on a monotonic clock, from the first call. On wasm32-unknown-unknown, where
+/// `std::time::Instant::now` panics (no clock), always 0: every time reads 0 there.
+#[cfg(not(all(target_arch = "wasm32", target_os = "unknown")))]
+pub(crate) fn now() -> f64 {
+    static EPOCH: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    EPOCH
+        .get_or_init(std::time::Instant::now)
+        .elapsed()
+        .as_secs_f64()
+}
+
+/// Seconds on a monotonic clock: none on wasm32-unknown-unknown, so always 0.
+#[cfg(all(target_arch = "wasm32", target_os = "unknown"))]
+pub(crate) fn now() -> f64 {
+    0.0
 }
 
 /// A handle of one concrete tier.
@@ -75,9 +106,25 @@ type Huge1 = Handle<1, 262_144, 262_144, 2_097_152, LineMeter>;
 /// Largest particle count of any tier (both dimensions).
 pub(crate) const MAX_PARTICLES: usize = 262_144;
 
+/// The concrete handle types, one per capacity tier. The head stores the discriminant;
+/// every dispatch matches all of them, so no tier can fall through to another's layout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub(crate) enum TierId {
+    Flat2 = 1,
+    Huge2 = 2,
+    Line1 = 3,
+    Huge1 = 4,
+}
+
+/// The tier a head's stored `tier` names, if any (a corrupt head may hold anything).
+fn tier_of(stored: u32) -> Option<&'static Tier> {
+    TIERS.iter().find(|t| t.id as u32 == stored)
+}
+
 /// One capacity tier.
 pub(crate) struct Tier {
-    pub(crate) id: u32,
+    pub(crate) id: TierId,
     pub(crate) dimension: u32,
     pub(crate) capacity: usize,
     pub(crate) layout: Layout,
@@ -86,25 +133,25 @@ pub(crate) struct Tier {
 /// Smallest first within each dimension.
 pub(crate) const TIERS: [Tier; 4] = [
     Tier {
-        id: 1,
+        id: TierId::Flat2,
         dimension: 2,
         capacity: Flat2::CAPACITY,
         layout: Layout::new::<Flat2>(),
     },
     Tier {
-        id: 2,
+        id: TierId::Huge2,
         dimension: 2,
         capacity: Huge2::CAPACITY,
         layout: Layout::new::<Huge2>(),
     },
     Tier {
-        id: 3,
+        id: TierId::Line1,
         dimension: 1,
         capacity: Line1::CAPACITY,
         layout: Layout::new::<Line1>(),
     },
     Tier {
-        id: 4,
+        id: TierId::Huge1,
         dimension: 1,
         capacity: Huge1::CAPACITY,
         layout: Layout::new::<Huge1>(),
@@ -131,10 +178,6 @@ pub(crate) fn pick_tier(dimension: u32, capacity: usize) -> Result<&'static Tier
         })
 }
 
-fn tier_by_id(id: u32) -> Option<&'static Tier> {
-    TIERS.iter().find(|t| t.id == id)
-}
-
 /// Write a fresh head and meter into zeroed memory of `tier.layout`.
 ///
 /// # Safety
@@ -144,18 +187,19 @@ pub(crate) unsafe fn place(tier: &Tier, mem: *mut u8, owned: bool, config: Confi
     let head = mem as *mut Head;
     head.write(Head {
         magic: MAGIC,
-        tier: tier.id,
+        tier: tier.id as u32,
         owned,
         poisoned: false,
         config,
         placement: PlacementReport::default(),
+        profile: Profile::default(),
         error: Message::new(),
     });
     match tier.id {
-        1 => Flat2::place_meter(mem),
-        2 => Huge2::place_meter(mem),
-        3 => Line1::place_meter(mem),
-        _ => Huge1::place_meter(mem),
+        TierId::Flat2 => Flat2::place_meter(mem),
+        TierId::Huge2 => Huge2::place_meter(mem),
+        TierId::Line1 => Line1::place_meter(mem),
+        TierId::Huge1 => Huge1::place_meter(mem),
     }
     head
 }
@@ -190,17 +234,18 @@ pub(crate) unsafe fn resolve<'a>(head: *mut Head) -> Result<&'a mut dyn Engine, 
             ))
         }
     }
-    Ok(match (*head).tier {
-        1 => &mut *(head as *mut Flat2),
-        2 => &mut *(head as *mut Huge2),
-        3 => &mut *(head as *mut Line1),
-        4 => &mut *(head as *mut Huge1),
-        t => {
-            return Err(fail!(
-                BadHandle,
-                "sys = {head:p} is not a live shaketray handle (tier {t})"
-            ))
-        }
+    let Some(tier) = tier_of((*head).tier) else {
+        return Err(fail!(
+            BadHandle,
+            "sys = {head:p} is not a live shaketray handle (tier {})",
+            (*head).tier
+        ));
+    };
+    Ok(match tier.id {
+        TierId::Flat2 => &mut *(head as *mut Flat2),
+        TierId::Huge2 => &mut *(head as *mut Huge2),
+        TierId::Line1 => &mut *(head as *mut Line1),
+        TierId::Huge1 => &mut *(head as *mut Huge1),
     })
 }
 
@@ -212,7 +257,7 @@ pub(crate) unsafe fn release(head: *mut Head) {
     let (owned, tier) = ((*head).owned, (*head).tier);
     (*head).magic = DEAD;
     if owned {
-        if let Some(tier) = tier_by_id(tier) {
+        if let Some(tier) = tier_of(tier) {
             // Every part of a handle is plain data: nothing to drop.
             std::alloc::dealloc(head as *mut u8, tier.layout);
         }
@@ -247,6 +292,8 @@ pub(crate) enum Reading {
     TooFew(usize),
     /// More L particles than the meter holds.
     TooMany(usize),
+    /// The L particles are not numbered along the line: particle `.0` is out of order.
+    LineOrder(usize),
     Meter {
         samples: u64,
         mean_spacing: Option<f64>,
@@ -261,6 +308,7 @@ pub(crate) trait Engine {
     fn capacity(&self) -> usize;
     fn set_state(&mut self, init: &Init<'_>) -> Result<(), Error>;
     fn step(&mut self, steps: u64) -> Result<(), Error>;
+    fn counts(&self) -> Counts;
     fn len(&self) -> usize;
     fn step_count(&self) -> u64;
     fn time(&self) -> f64;
@@ -306,25 +354,16 @@ fn as_points<const D: usize>(flat: &[f64]) -> &[[f64; D]] {
     unsafe { core::slice::from_raw_parts(flat.as_ptr() as *const [f64; D], flat.len() / D) }
 }
 
-impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>> Engine
-    for Handle<D, N, G, P, M>
+impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>>
+    Handle<D, N, G, P, M>
 {
-    fn head(&self) -> &Head {
-        &self.head
-    }
-    fn head_mut(&mut self) -> &mut Head {
-        &mut self.head
-    }
-    fn capacity(&self) -> usize {
-        N
-    }
-
-    fn set_state(&mut self, init: &Init<'_>) -> Result<(), Error> {
+    /// Set the state as `Init` says, with the handle's settings, and start the meter.
+    fn build_state(&mut self, init: &Init<'_>) -> Result<(), Error> {
         let cfg = self.head.config;
         // The handle's own settings, the same at every call: they change no result, and
         // once set they are not set again (a new skin would drop the neighbour list of a
         // state that a refused call keeps).
-        if cfg.skin > 0.0 && self.sys.neighbour_skin() != cfg.skin {
+        if self.sys.neighbour_skin_setting() != cfg.skin {
             self.sys.set_neighbour_skin(cfg.skin)?;
         }
         if self.sys.overlap_limit() != cfg.overlap_limit {
@@ -368,16 +407,78 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
         self.meter.start(&self.sys, &cfg)
     }
 
-    fn step(&mut self, steps: u64) -> Result<(), Error> {
+    /// If the state `changed`, a new profile holding the time its setting took (from
+    /// `started`); otherwise (a refused argument) the old state's profile stays.
+    fn restart_profile(&mut self, started: f64, changed: bool) {
+        if changed {
+            self.head.profile = Profile {
+                placement: now() - started,
+                ..Profile::default()
+            };
+        }
+    }
+
+    /// The steps, timed by phase into the profile.
+    fn step_timed(&mut self, steps: u64) -> Result<(), Error> {
+        let Handle { head, meter, sys } = self;
+        let Profile {
+            phases,
+            meter: meter_time,
+            ..
+        } = &mut head.profile;
+        let mut clock = Stopwatch::start(now, phases);
         // Zero steps too answer NotReady on a stopped system, as the kernel does.
-        if !self.meter.samples_each_step() || !self.sys.is_ready() {
-            return self.sys.step(steps);
+        if !meter.samples_each_step() || !sys.is_ready() {
+            return sys.step_timed(steps, &mut clock);
+        }
+        // Refused before any step, as the kernel refuses it.
+        if sys.step_count().checked_add(steps).is_none() {
+            return sys.step_timed(steps, &mut clock);
         }
         for _ in 0..steps {
-            self.sys.step(1)?;
-            self.meter.sample(&self.sys)?;
+            sys.step_timed(1, &mut clock)?;
+            let t = now();
+            meter.sample(sys)?;
+            *meter_time += now() - t;
         }
         Ok(())
+    }
+}
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>> Engine
+    for Handle<D, N, G, P, M>
+{
+    fn head(&self) -> &Head {
+        &self.head
+    }
+    fn head_mut(&mut self) -> &mut Head {
+        &mut self.head
+    }
+    fn capacity(&self) -> usize {
+        N
+    }
+
+    fn set_state(&mut self, init: &Init<'_>) -> Result<(), Error> {
+        let started = now();
+        let result = self.build_state(init);
+        // As the meter: a refused argument keeps the old state, and its profile.
+        let changed = result.is_ok() || !self.sys.is_ready();
+        self.restart_profile(started, changed);
+        result
+    }
+
+    fn step(&mut self, steps: u64) -> Result<(), Error> {
+        let started = now();
+        let from = self.sys.step_count();
+        let result = self.step_timed(steps);
+        let profile = &mut self.head.profile;
+        profile.steps += self.sys.step_count().wrapping_sub(from);
+        profile.step += now() - started;
+        result
+    }
+
+    fn counts(&self) -> Counts {
+        self.sys.counts()
     }
 
     fn len(&self) -> usize {
@@ -417,7 +518,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
         self.sys.species_codes()
     }
     fn order_parameter(&mut self, m: usize) -> Result<f64, Error> {
-        self.sys.order_parameter(m)
+        let started = now();
+        let result = self.sys.order_parameter(m);
+        let profile = &mut self.head.profile;
+        profile.order_parameter_calls += 1;
+        profile.order_parameter += now() - started;
+        result
     }
     fn large_spacing(&self) -> Result<f64, Error> {
         self.sys.large_spacing()
@@ -436,6 +542,29 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
     }
 
     fn restore_snapshot(&mut self, buf: &[u8]) -> Result<(), Error> {
+        let started = now();
+        let result = self.restore_state(buf);
+        let changed = !matches!(result, Err(Error::Snapshot(_)));
+        self.restart_profile(started, changed);
+        result
+    }
+
+    fn meter_size(&self) -> usize {
+        self.meter.saved_size()
+    }
+    fn write_meter(&self, buf: &mut [u8]) -> Result<usize, Error> {
+        self.meter.save(buf)
+    }
+    fn restore_meter(&mut self, buf: &[u8]) -> Result<(), Failure> {
+        self.meter.restore(&self.sys, buf)
+    }
+}
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>>
+    Handle<D, N, G, P, M>
+{
+    /// Restore the snapshot in `buf` and start the meter on it.
+    fn restore_state(&mut self, buf: &[u8]) -> Result<(), Error> {
         match self.sys.restore_snapshot(buf) {
             Ok(()) => {}
             Err(e) => {
@@ -455,16 +584,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
         self.meter = M::off();
         let cfg = self.head.config;
         self.meter.start(&self.sys, &cfg)
-    }
-
-    fn meter_size(&self) -> usize {
-        self.meter.saved_size()
-    }
-    fn write_meter(&self, buf: &mut [u8]) -> Result<usize, Error> {
-        self.meter.save(buf)
-    }
-    fn restore_meter(&mut self, buf: &[u8]) -> Result<(), Failure> {
-        self.meter.restore(&self.sys, buf)
     }
 }
 
@@ -542,6 +661,8 @@ pub(crate) enum LineMeter {
     Off,
     TooFew(usize),
     TooMany(usize),
+    /// An explicit state whose L particles are out of line order (particle `.0`).
+    LineOrder(usize),
     On(AgglutinationMeter<METER_CAPACITY>),
 }
 
@@ -560,6 +681,9 @@ impl Meter<1> for LineMeter {
             LineMeter::TooFew(large)
         } else if large > METER_CAPACITY {
             LineMeter::TooMany(large)
+        } else if let Err(Error::LineOrder { index }) = sys.large_spacing() {
+            // x_ave^L (Eq. 8) is not defined for it; the state itself steps as any other.
+            LineMeter::LineOrder(index)
         } else {
             LineMeter::On(AgglutinationMeter::new(
                 cfg.meter_start,
@@ -589,6 +713,7 @@ impl Meter<1> for LineMeter {
             LineMeter::Off => Reading::NoState,
             LineMeter::TooFew(n) => Reading::TooFew(*n),
             LineMeter::TooMany(n) => Reading::TooMany(*n),
+            LineMeter::LineOrder(i) => Reading::LineOrder(*i),
             LineMeter::On(m) => Reading::Meter {
                 samples: m.samples(),
                 mean_spacing: m.mean_spacing(),

@@ -74,9 +74,6 @@ pub const SHAKETRAY_SPECIES_LARGE: u8 = 0;
 /// Species code of a small, light particle (S).
 pub const SHAKETRAY_SPECIES_SMALL: u8 = 1;
 
-/// The value `shaketray_params_default` puts in `internal_cookie`.
-const PARAMS_COOKIE: u32 = 0x5348_4b31;
-
 /// Status of a call. `SHAKETRAY_STATUS_OK` (0) is success; every other value says what
 /// went wrong, `shaketray_status_message` turns it into a sentence and
 /// `shaketray_last_error` gives the detailed message of the failure (with the values
@@ -90,10 +87,10 @@ pub enum shaketray_status {
     NullPointer = 1,
     /// An argument other than the params struct is invalid: a dimension other than 1 or
     /// 2, an area fraction outside [0, 1), a species code other than 0 or 1, a non-finite
-    /// position or velocity, a misaligned pointer, M = 0, ...
+    /// position or velocity, a misaligned pointer, M = 0, a step count past the largest
+    /// (2^64 - 1), ...
     InvalidArgument = 2,
-    /// A field of the params struct is invalid (or the struct was not filled by
-    /// `shaketray_params_default`).
+    /// A field of the params struct is invalid.
     InvalidParams = 3,
     /// The observable exists only in the other dimension (Phi is 2D; x_ave^L, the MSD
     /// and the L spacing are 1D), or a snapshot of a 1D system was given to a 2D one.
@@ -118,7 +115,7 @@ pub enum shaketray_status {
     SimulationFailed = 9,
     /// The value is not defined yet or for this state: x_ave^L or the MSD before the
     /// first step of the window [tau, T], or the L spacing with fewer than two L
-    /// particles.
+    /// particles or with L particles not numbered along the line.
     NoValue = 10,
     /// A snapshot is shorter than its header says.
     SnapshotTruncated = 11,
@@ -132,16 +129,21 @@ pub enum shaketray_status {
     /// created, or overwritten). Detection is best effort: using a freed allocated handle
     /// is the caller's error.
     BadHandle = 14,
-    /// The library could not allocate the system (`shaketray_new*` only).
+    /// The library could not allocate the system (`shaketray_new` only).
     OutOfMemory = 15,
     /// A bug: a panic inside the library was caught at the boundary. The handle it
     /// happened on refuses every later call except `shaketray_last_error` and
     /// `shaketray_free`.
     Panic = 16,
+    /// A struct's `size` field is not one this library knows: not set (0, or garbage:
+    /// set it to `sizeof` the struct before the call), not a multiple of 8, or larger
+    /// than this library's struct (a program built against a newer header than the
+    /// library it runs with). Nothing was read or written.
+    UnknownStructSize = 17,
 }
 
 /// Every status code with its name and its sentence, in code order.
-const STATUS_TEXT: [(shaketray_status, &CStr, &CStr); 17] = {
+const STATUS_TEXT: [(shaketray_status, &CStr, &CStr); 18] = {
     use shaketray_status as S;
     [
         (S::Ok, c"SHAKETRAY_STATUS_OK", c"success"),
@@ -225,6 +227,11 @@ const STATUS_TEXT: [(shaketray_status, &CStr, &CStr); 17] = {
             c"SHAKETRAY_STATUS_PANIC",
             c"internal error (a panic was caught); please report it",
         ),
+        (
+            S::UnknownStructSize,
+            c"SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE",
+            c"a struct's size field is not set, or is not a size this library knows",
+        ),
     ]
 };
 
@@ -240,15 +247,15 @@ pub struct shaketray_species_params {
     pub tray_friction: f64,
 }
 
-/// Every parameter of a system. Always start from `shaketray_params_default` and change
-/// the fields you need: new fields are only ever appended, with their defaults set by
-/// that function, so a program that does so keeps compiling and meaning the same thing.
-/// Systems refuse a struct that did not come from it (`internal_cookie`).
+/// Every parameter of a system. Set `size` to `sizeof(shaketray_params)`, fill the rest
+/// with `shaketray_params_default` and change the fields you need (see "Structs" above:
+/// a library reads only the first `size` bytes, so a program built against an older,
+/// shorter struct keeps working, with defaults for the fields it does not know).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct shaketray_params {
-    /// Set by `shaketray_params_default`; do not change.
-    pub internal_cookie: u32,
+    /// `sizeof(shaketray_params)`, set by the caller before any call that takes the struct.
+    pub size: u32,
     /// 1 (a ring of length W) or 2 (a W x W torus).
     pub dimension: u32,
     /// Box side W, cm (default 40 in 2D, 20 in 1D).
@@ -271,8 +278,8 @@ pub struct shaketray_params {
     pub meter_start: f64,
     /// End T of that window, s (default 200); 0 <= meter_start <= meter_end.
     pub meter_end: f64,
-    /// Neighbour-list skin, cm; 0 (the default) means 0.35 of the larger diameter.
-    /// Changes speed only, never results.
+    /// Neighbour-list skin, cm; 0 (the default) means 0.35 of the larger diameter, and
+    /// at most (W/2 - D_max)/2. Changes speed only, never results.
     pub neighbour_skin: f64,
     /// Deepest pair overlap a step accepts, as a fraction of the pair's contact distance,
     /// in (0, 1) (default 0.9); a deeper one stops the run with
@@ -286,10 +293,12 @@ pub struct shaketray_params {
     pub placement_max_iterations: u32,
 }
 
-/// Work counters of a system.
+/// Work counters of a system, read with `shaketray_get_counters` (set `size` first).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct shaketray_counters {
+    /// `sizeof(shaketray_counters)`, set by the caller.
+    pub size: u32,
     /// Pairs in contact at the last force evaluation.
     pub contacts: u64,
     /// Pairs held in the neighbour list.
@@ -310,8 +319,69 @@ pub struct shaketray_counters {
     pub placement_max_overlap: f64,
 }
 
-/// A simulated system: an opaque handle. Create it with `shaketray_new*` (the library
-/// allocates) or `shaketray_init_in` (in memory you provide), release it with
+/// What a system is and where it stands, read with `shaketray_get_info` (set `size`
+/// first): every read that cannot fail on a live handle, in one struct.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct shaketray_info {
+    /// `sizeof(shaketray_info)`, set by the caller.
+    pub size: u32,
+    /// 1 or 2.
+    pub dimension: u32,
+    /// Whether the system holds a state it can step (false before a state is set, after
+    /// a state failed to load, and after a failed step).
+    pub ready: bool,
+    /// Particle capacity of the system's tier.
+    pub capacity: u64,
+    /// Number of particles (0 before a state is set).
+    pub particles: u64,
+    /// Of them, L particles.
+    pub large: u64,
+    /// Of them, S particles.
+    pub small: u64,
+    /// Step count n.
+    pub step: u64,
+    /// Simulated time t = n dt, s.
+    pub time: f64,
+    /// States the 1D agglutination meter has sampled (0 in 2D, or when no meter runs).
+    pub meter_samples: u64,
+}
+
+/// Where the time went, in seconds of wall time, since the state was set (by a
+/// `shaketray_set_*` call or `shaketray_snapshot_restore`), as Box2D's `b2Profile` and
+/// LAMMPS's end-of-run breakdown. Read with `shaketray_get_profile` (set `size` first).
+/// Timing changes no result. On wasm32-unknown-unknown, which has no clock, every time
+/// is 0 (the counts are kept).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct shaketray_profile {
+    /// `sizeof(shaketray_profile)`, set by the caller.
+    pub size: u32,
+    /// Steps taken through `shaketray_step`.
+    pub steps: u64,
+    /// Wall time inside `shaketray_step`, s: the three phases below, the 1D meter, and
+    /// the rest (loop overhead, clock reads).
+    pub step_seconds: f64,
+    /// The neighbour check, the neighbour-list builds and the near-list filtering, s.
+    pub neighbour_seconds: f64,
+    /// The contact forces, s.
+    pub force_seconds: f64,
+    /// The half kicks, the drift and the tray friction, s.
+    pub integration_seconds: f64,
+    /// The 1D agglutination meter's sampling after each step, s (0 in 2D).
+    pub meter_seconds: f64,
+    /// Calls of `shaketray_order_parameter`.
+    pub order_parameter_calls: u64,
+    /// The time spent in them, s.
+    pub order_parameter_seconds: f64,
+    /// The `shaketray_set_*` or `shaketray_snapshot_restore` call that made the state
+    /// (the random placement, for a random state), s.
+    pub placement_seconds: f64,
+}
+
+/// A simulated system: an opaque handle. Create it with `shaketray_new` (the library
+/// allocates) or `shaketray_init_in` (in memory you provide), set its state with a
+/// `shaketray_set_*` call or `shaketray_snapshot_restore`, release it with
 /// `shaketray_free`. A handle must not be used by two threads at the same time; distinct
 /// handles are independent and may be used on different threads at once.
 pub struct shaketray_system {
@@ -369,6 +439,16 @@ unsafe fn run_on(
     failure.status
 }
 
+/// Run a read on the handle `sys`, which `const` promises not to change: it changes no
+/// state (it may still record a failure message on the handle, add the time it took to
+/// the handle's profile, and lend the handle's scratch storage to Phi).
+unsafe fn run_read(
+    sys: *const shaketray_system,
+    f: impl FnOnce(&mut dyn Engine) -> Result<(), Failure>,
+) -> Status {
+    run_on(sys as *mut shaketray_system, f)
+}
+
 fn misaligned<T>(p: *const T) -> bool {
     (p as usize) % core::mem::align_of::<T>() != 0
 }
@@ -397,17 +477,6 @@ unsafe fn put_opt<T>(p: *mut T, name: &str, value: T) -> Result<(), Failure> {
         Ok(())
     } else {
         put(p, name, value)
-    }
-}
-
-/// An input struct.
-unsafe fn input<'a, T>(p: *const T, name: &str) -> Result<&'a T, Failure> {
-    if p.is_null() {
-        Err(fail!(NullPointer, "{name} is NULL"))
-    } else if misaligned(p) {
-        Err(fail!(InvalidArgument, "{name} = {p:p} is misaligned"))
-    } else {
-        Ok(&*p)
     }
 }
 
@@ -454,16 +523,130 @@ fn out_buffer<T>(
     Ok(Some(buf))
 }
 
-/// The validated kernel form of a params struct.
-fn config_of(p: &shaketray_params) -> Result<Config, Failure> {
-    if p.internal_cookie != PARAMS_COOKIE {
+/// A struct that starts with its caller-set `size` (u32): the versioning rule of the
+/// header's "Structs" section.
+///
+/// # Safety
+/// `Self` is `#[repr(C)]`, starts with a `u32` size, and every bit pattern of its first
+/// `size` bytes after the size field is a valid value of the fields there (integers,
+/// floats; a `bool` only in structs the library writes and never reads).
+unsafe trait Sized_: Copy {
+    /// The C name, for messages.
+    const NAME: &'static str;
+}
+/// For Rust callers (the tests, the fuzz targets): an output struct of this library's
+/// size, the rest zero.
+macro_rules! sized_default {
+    ($($t:ty),*) => {$(
+        impl Default for $t {
+            fn default() -> Self {
+                // SAFETY: integers, floats and a bool, all valid as zero.
+                let mut v: $t = unsafe { core::mem::zeroed() };
+                v.size = core::mem::size_of::<$t>() as u32;
+                v
+            }
+        }
+    )*};
+}
+sized_default!(shaketray_counters, shaketray_info, shaketray_profile);
+
+unsafe impl Sized_ for shaketray_params {
+    const NAME: &'static str = "shaketray_params";
+}
+unsafe impl Sized_ for shaketray_counters {
+    const NAME: &'static str = "shaketray_counters";
+}
+unsafe impl Sized_ for shaketray_info {
+    const NAME: &'static str = "shaketray_info";
+}
+unsafe impl Sized_ for shaketray_profile {
+    const NAME: &'static str = "shaketray_profile";
+}
+
+/// The smallest `size` of any struct: the size field and the 4 bytes after it.
+const MIN_STRUCT_SIZE: usize = 8;
+
+/// The checked `size` of the caller's struct at `p` (not NULL, aligned): a multiple of 8
+/// from 8 to `sizeof(T)`; the bytes the library reads or writes.
+///
+/// # Safety
+/// `p` points to at least 4 readable bytes.
+unsafe fn struct_size<T: Sized_>(p: *const T, name: &str) -> Result<usize, Failure> {
+    let size = (p as *const u32).read() as usize;
+    let ours = core::mem::size_of::<T>();
+    if size > ours {
         return Err(fail!(
-            InvalidParams,
-            "the params struct was not filled by shaketray_params_default \
-             (internal_cookie = {:#x})",
-            p.internal_cookie
+            UnknownStructSize,
+            "{name}->size = {size} is larger than this library's {} ({ours} bytes): the \
+             program was built against a newer shaketray.h than this library ({}), or size \
+             was not set (set it to sizeof({}) before the call)",
+            T::NAME,
+            env!("CARGO_PKG_VERSION"),
+            T::NAME
         ));
     }
+    if size < MIN_STRUCT_SIZE || size % 8 != 0 {
+        return Err(fail!(
+            UnknownStructSize,
+            "{name}->size = {size} is not the size of any {}: set it to sizeof({}) before \
+             the call (every version's size is a multiple of 8, this library's is {ours})",
+            T::NAME,
+            T::NAME
+        ));
+    }
+    Ok(size)
+}
+
+/// Read the caller's struct at `p` over `defaults`: the fields within its `size` bytes are
+/// the caller's, the rest keep the defaults; the result's `size` is this library's.
+///
+/// # Safety
+/// `p` is NULL or points to at least `p->size` readable bytes (what the caller promises).
+unsafe fn read_struct<T: Sized_>(
+    p: *const T,
+    name: &str,
+    defaults: impl FnOnce(*const T) -> T,
+) -> Result<T, Failure> {
+    if p.is_null() {
+        return Err(fail!(NullPointer, "{name} is NULL"));
+    }
+    if misaligned(p) {
+        return Err(fail!(InvalidArgument, "{name} = {p:p} is misaligned"));
+    }
+    let size = struct_size(p, name)?;
+    let mut value = defaults(p);
+    let at = &mut value as *mut T as *mut u8;
+    // The caller's bytes after its size field, over the defaults (Sized_: any bytes are
+    // valid values of these fields).
+    core::ptr::copy_nonoverlapping((p as *const u8).add(4), at.add(4), size - 4);
+    (at as *mut u32).write(core::mem::size_of::<T>() as u32);
+    Ok(value)
+}
+
+/// Check the caller's output struct at `p` before any work: not NULL, aligned, a known
+/// `size`.
+///
+/// # Safety
+/// `p` is NULL or points to at least 4 readable bytes.
+unsafe fn check_struct_out<T: Sized_>(p: *mut T, name: &str) -> Result<usize, Failure> {
+    check_out(p, name)?;
+    struct_size(p as *const T, name)
+}
+
+/// Write `value` into the caller's struct at `p`: its first `size` bytes, the size field
+/// left as the caller set it.
+///
+/// # Safety
+/// `p` is NULL or points to at least `p->size` writable bytes.
+unsafe fn write_struct<T: Sized_>(p: *mut T, name: &str, value: T) -> Result<(), Failure> {
+    let size = check_struct_out(p, name)?;
+    let from = &value as *const T as *const u8;
+    core::ptr::copy_nonoverlapping(from.add(4), (p as *mut u8).add(4), size - 4);
+    Ok(())
+}
+
+/// The validated kernel form of a params struct (read with [`read_params`]).
+fn config_of(p: &shaketray_params) -> Result<Config, Failure> {
     if p.dimension != 1 && p.dimension != 2 {
         return Err(fail!(
             InvalidParams,
@@ -500,6 +683,10 @@ fn config_of(p: &shaketray_params) -> Result<Config, Failure> {
             InvalidParams,
             "neighbour_skin = {skin} cm: it must be 0 (automatic) or a positive length"
         ));
+    }
+    let max = params.max_neighbour_skin();
+    if skin > max {
+        return Err(Error::SkinTooLarge { skin, max }.into());
     }
     let limit = p.overlap_limit;
     if !(limit.is_finite() && limit > 0.0 && limit < 1.0) {
@@ -538,7 +725,7 @@ fn params_of(c: &Config) -> shaketray_params {
     };
     let p = &c.params;
     shaketray_params {
-        internal_cookie: PARAMS_COOKIE,
+        size: core::mem::size_of::<shaketray_params>() as u32,
         dimension: c.dimension,
         box_size: p.box_size,
         dt: p.dt,
@@ -554,6 +741,38 @@ fn params_of(c: &Config) -> shaketray_params {
         placement_tolerance: c.placement.tolerance_fraction,
         placement_max_iterations: c.placement.max_iterations,
     }
+}
+
+/// The defaults of `shaketray_params_default` for `dimension` (those of 2D for any other
+/// than 1; `config_of` refuses a dimension other than 1 or 2).
+fn default_config(dimension: u32) -> Config {
+    let params = if dimension == 1 {
+        Params::paper_1d()
+    } else {
+        Params::paper_2d()
+    };
+    Config {
+        dimension,
+        params,
+        meter_start: 100.0,
+        meter_end: 200.0,
+        skin: 0.0,
+        overlap_limit: DEFAULT_OVERLAP_LIMIT,
+        placement: PlacementOptions::default(),
+    }
+}
+
+/// The caller's params, its fields past `params->size` filled with the defaults of its
+/// dimension (2D's for a dimension other than 1 or 2, which `config_of` refuses).
+///
+/// # Safety
+/// `params` is NULL or points to at least `params->size` readable bytes.
+unsafe fn read_params(params: *const shaketray_params) -> Result<shaketray_params, Failure> {
+    read_struct(params, "params", |p| {
+        // SAFETY: the size is at least 8, so the dimension is the caller's.
+        let dimension = unsafe { (p as *const u32).add(1).read() };
+        params_of(&default_config(dimension))
+    })
 }
 
 fn counts_for_area_fractions(
@@ -598,36 +817,6 @@ fn allocate(cfg: Config, capacity: usize) -> Result<*mut Head, Failure> {
     }
     // SAFETY: `mem` is fresh, zeroed and of the tier's layout.
     Ok(unsafe { engine::place(tier, mem, true, cfg) })
-}
-
-/// `shaketray_new*`: plan the capacity (and what `init` needs) from the params, allocate,
-/// set the state with `init`, hand the handle out. On failure nothing is left allocated
-/// and `*out` is NULL.
-unsafe fn create<A>(
-    params: *const shaketray_params,
-    out: *mut *mut shaketray_system,
-    plan: impl FnOnce(&Config) -> Result<(usize, A), Failure>,
-    init: impl FnOnce(&mut dyn Engine, A) -> Result<(), Failure>,
-) -> Status {
-    run_free(|| {
-        check_out(out, "out")?;
-        out.write(core::ptr::null_mut());
-        let cfg = config_of(input(params, "params")?)?;
-        let (capacity, what) = plan(&cfg)?;
-        let head = allocate(cfg, capacity)?;
-        let sys = head as *mut shaketray_system;
-        let status = run_on(sys, |e| init(e, what));
-        if status != Status::Ok {
-            let failure = Failure {
-                status,
-                message: (*head).error,
-            };
-            engine::release(head);
-            return Err(failure);
-        }
-        out.write(sys);
-        Ok(())
-    })
 }
 
 /// `given`: the caller gave the counts (`shaketray_*_random`), not area fractions.
@@ -717,6 +906,11 @@ fn running_meter(e: &dyn Engine, what: &str) -> Result<(Option<f64>, Option<f64>
             "{what}: the meter holds at most {} large particles, the system has {n}",
             engine::METER_CAPACITY
         )),
+        Reading::LineOrder(i) => Err(fail!(
+            NoValue,
+            "{what} needs the large particles numbered in their order along the line; \
+             particle {i} does not follow the one before it"
+        )),
         Reading::Meter {
             mean_spacing, msd, ..
         } => Ok((mean_spacing, msd)),
@@ -782,7 +976,7 @@ pub extern "C" fn shaketray_status_name(status: i32) -> *const c_char {
 /// The detailed message of the last failed call, with the values involved (e.g.
 /// "mass m_S = -2 must be positive"): the last one on the handle `sys`, or, when `sys` is
 /// NULL, the last one on the calling thread among calls that had no live handle to record
-/// it on (`shaketray_new*`, `shaketray_init_in`, `shaketray_params_*`, calls given a NULL
+/// it on (`shaketray_new`, `shaketray_init_in`, `shaketray_params_*`, calls given a NULL
 /// or bad handle). A successful call does not clear it; the empty string means no call
 /// has failed yet. This function never records a message itself.
 ///
@@ -842,19 +1036,6 @@ pub unsafe extern "C" fn shaketray_last_error(
     outcome.unwrap_or(Status::Panic)
 }
 
-/// `sizeof(shaketray_params)` as the library sees it, for bindings (Python's ctypes) to
-/// check their copy of the struct.
-#[no_mangle]
-pub extern "C" fn shaketray_params_size() -> usize {
-    core::mem::size_of::<shaketray_params>()
-}
-
-/// `sizeof(shaketray_counters)` as the library sees it, for bindings to check their copy.
-#[no_mangle]
-pub extern "C" fn shaketray_counters_size() -> usize {
-    core::mem::size_of::<shaketray_counters>()
-}
-
 // ---------------------------------------------------------------------------------------
 // Parameters.
 
@@ -862,40 +1043,28 @@ pub extern "C" fn shaketray_counters_size() -> usize {
 /// 1 (the Fig. 5 line, W = 20 cm): dt = 1e-4 s, k = 1e4 dyn/cm, A = 10 cm, nu = 2 Hz;
 /// L: m = 1 g, D = 1 cm, mu = 1 g/s; S: m = 0.025 g, D = 0.5 cm, mu = 1 g/s; e_LL = 0.2,
 /// e_LS = 0.5, e_SS = 0.9; the 1D window [tau, T] = [100, 200] s; automatic neighbour
-/// skin, overlap limit 0.9, placement tolerance 0.01 and 100000 iterations. Change any
-/// field afterwards. `*out` is caller memory (no allocation).
+/// skin, overlap limit 0.9, placement tolerance 0.01 and 100000 iterations. Set
+/// `out->size` first (`shaketray_params p = {.size = sizeof p};`); the fields within it are
+/// written, the size is left as it is. Change any field afterwards. `*out` is caller
+/// memory (no allocation).
 ///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_INVALID_ARGUMENT` (dimension other than 1 or 2).
+/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+/// `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE` or `SHAKETRAY_STATUS_INVALID_ARGUMENT`
+/// (dimension other than 1 or 2).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_params_default(
     dimension: u32,
     out: *mut shaketray_params,
 ) -> shaketray_status {
     run_free(|| {
-        check_out(out, "out")?;
-        let params = match dimension {
-            1 => Params::paper_1d(),
-            2 => Params::paper_2d(),
-            d => {
-                return Err(fail!(
-                    InvalidArgument,
-                    "dimension = {d}: shaketray simulates 1D and 2D systems"
-                ))
-            }
-        };
-        let placement = PlacementOptions::default();
-        let cfg = Config {
-            dimension,
-            params,
-            meter_start: 100.0,
-            meter_end: 200.0,
-            skin: 0.0,
-            overlap_limit: DEFAULT_OVERLAP_LIMIT,
-            placement,
-        };
-        out.write(params_of(&cfg));
-        Ok(())
+        check_struct_out(out, "out")?;
+        if dimension != 1 && dimension != 2 {
+            return Err(fail!(
+                InvalidArgument,
+                "dimension = {dimension}: shaketray simulates 1D and 2D systems"
+            ));
+        }
+        write_struct(out, "out", params_of(&default_config(dimension)))
     })
 }
 
@@ -909,7 +1078,7 @@ pub unsafe extern "C" fn shaketray_params_default(
 pub unsafe extern "C" fn shaketray_params_validate(
     params: *const shaketray_params,
 ) -> shaketray_status {
-    run_free(|| config_of(input(params, "params")?).map(|_| ()))
+    run_free(|| config_of(&read_params(params)?).map(|_| ()))
 }
 
 /// The particle counts of area fractions (rho_L, rho_S) in 2D: N = round(rho 4 W^2 /
@@ -931,7 +1100,7 @@ pub unsafe extern "C" fn shaketray_counts_for_area_fractions(
     run_free(|| {
         check_out(n_large, "n_large")?;
         check_out(n_small, "n_small")?;
-        let cfg = config_of(input(params, "params")?)?;
+        let cfg = config_of(&read_params(params)?)?;
         let counts = counts_for_area_fractions(&cfg, rho_large, rho_small)?;
         n_large.write(counts.large);
         n_small.write(counts.small);
@@ -984,99 +1153,14 @@ pub unsafe extern "C" fn shaketray_new(
     capacity: usize,
     out: *mut *mut shaketray_system,
 ) -> shaketray_status {
-    create(params, out, |_| Ok((capacity, ())), |_, ()| Ok(()))
-}
-
-/// Allocate a 2D system holding the random state of area fractions (rho_L, rho_S)
-/// (counts as `shaketray_counts_for_area_fractions`), placed from `seed`: the paper's
-/// default case is (0.30, 0.25) with seed 1. Ownership as `shaketray_new`.
-///
-/// Returns the statuses of `shaketray_new` and of `shaketray_set_area_fractions`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_new_area_fractions(
-    params: *const shaketray_params,
-    rho_large: f64,
-    rho_small: f64,
-    seed: u64,
-    out: *mut *mut shaketray_system,
-) -> shaketray_status {
-    create(
-        params,
-        out,
-        |cfg| {
-            let counts = counts_for_area_fractions(cfg, rho_large, rho_small)?;
-            Ok((counts.total(), counts))
-        },
-        |e, counts| set_random(e, counts, seed, false),
-    )
-}
-
-/// Allocate a system (1D or 2D) holding a random state of `n_large` L and `n_small` S
-/// particles placed from `seed`. Ownership as `shaketray_new`.
-///
-/// Returns the statuses of `shaketray_new` and of `shaketray_set_random`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_new_random(
-    params: *const shaketray_params,
-    n_large: usize,
-    n_small: usize,
-    seed: u64,
-    out: *mut *mut shaketray_system,
-) -> shaketray_status {
-    create(
-        params,
-        out,
-        |_| {
-            let counts = total(n_large, n_small)?;
-            Ok((counts.total(), counts))
-        },
-        |e, counts| set_random(e, counts, seed, true),
-    )
-}
-
-/// Allocate a 1D system holding the unmixed block state of `n_large` L and `n_small` S
-/// particles. Ownership as `shaketray_new`.
-///
-/// Returns the statuses of `shaketray_new` and of `shaketray_set_block`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_new_block(
-    params: *const shaketray_params,
-    n_large: usize,
-    n_small: usize,
-    out: *mut *mut shaketray_system,
-) -> shaketray_status {
-    create(
-        params,
-        out,
-        |_| {
-            let counts = total(n_large, n_small)?;
-            Ok((counts.total(), counts))
-        },
-        |e, counts| set_block(e, counts),
-    )
-}
-
-/// Allocate a system holding an explicit state of `n` particles (see
-/// `shaketray_set_explicit` for the arrays, which are copied). Ownership as
-/// `shaketray_new`.
-///
-/// Returns the statuses of `shaketray_new` and of `shaketray_set_explicit`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_new_explicit(
-    params: *const shaketray_params,
-    n: usize,
-    species: *const u8,
-    positions: *const f64,
-    velocities: *const f64,
-    step: u64,
-    out: *mut *mut shaketray_system,
-) -> shaketray_status {
-    create(
-        params,
-        out,
-        |_| Ok((n, ())),
-        |e, ()| set_explicit(e, n, species, positions, velocities, step),
-    )
+    run_free(|| {
+        check_out(out, "out")?;
+        out.write(core::ptr::null_mut());
+        let cfg = config_of(&read_params(params)?)?;
+        let head = allocate(cfg, capacity)?;
+        out.write(head as *mut shaketray_system);
+        Ok(())
+    })
 }
 
 /// Make an empty system (as `shaketray_new`) in caller memory, for callers without a
@@ -1106,7 +1190,7 @@ pub unsafe extern "C" fn shaketray_init_in(
         if memory.is_null() {
             return Err(fail!(NullPointer, "memory is NULL"));
         }
-        let cfg = config_of(input(params, "params")?)?;
+        let cfg = config_of(&read_params(params)?)?;
         let tier = engine::pick_tier(cfg.dimension, capacity)?;
         if (memory as usize) % tier.layout.align() != 0 {
             return Err(fail!(
@@ -1132,7 +1216,7 @@ pub unsafe extern "C" fn shaketray_init_in(
     })
 }
 
-/// Release a system: free it if `shaketray_new*` allocated it; for `shaketray_init_in`
+/// Release a system: free it if `shaketray_new` allocated it; for `shaketray_init_in`
 /// the memory becomes the caller's again. NULL is ignored. Using `sys` afterwards is the
 /// caller's error (for an allocated handle the library may not detect it).
 ///
@@ -1266,117 +1350,107 @@ pub unsafe extern "C" fn shaketray_step(
     run_on(sys, |e| Ok(e.step(steps)?))
 }
 
-/// The dimension (1 or 2) into `*out`.
+/// What the system is and where it stands (dimension, capacity, particle counts, step,
+/// time, readiness, 1D meter samples) into `*out`; set `out->size` first
+/// (`shaketray_info info = {.size = sizeof info};`).
 ///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_BAD_HANDLE`.
+/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+/// `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE`.
 #[no_mangle]
-pub unsafe extern "C" fn shaketray_dimension(
-    sys: *mut shaketray_system,
-    out: *mut u32,
+pub unsafe extern "C" fn shaketray_get_info(
+    sys: *const shaketray_system,
+    out: *mut shaketray_info,
 ) -> shaketray_status {
-    run_on(sys, |e| put(out, "out", e.head().config.dimension))
-}
-
-/// The particle capacity of the system's tier into `*out`.
-///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_BAD_HANDLE`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_capacity(
-    sys: *mut shaketray_system,
-    out: *mut usize,
-) -> shaketray_status {
-    run_on(sys, |e| put(out, "out", e.capacity()))
-}
-
-/// The number of particles into `*out` (0 before a state is set).
-///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_BAD_HANDLE`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_particle_count(
-    sys: *mut shaketray_system,
-    out: *mut usize,
-) -> shaketray_status {
-    run_on(sys, |e| put(out, "out", e.len()))
-}
-
-/// The step count n into `*out`.
-///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_BAD_HANDLE`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_step_count(
-    sys: *mut shaketray_system,
-    out: *mut u64,
-) -> shaketray_status {
-    run_on(sys, |e| put(out, "out", e.step_count()))
-}
-
-/// The simulated time t = n dt, in s, into `*out`.
-///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_BAD_HANDLE`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_time(
-    sys: *mut shaketray_system,
-    out: *mut f64,
-) -> shaketray_status {
-    run_on(sys, |e| put(out, "out", e.time()))
-}
-
-/// Whether the system holds a state it can step, into `*out`.
-///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_BAD_HANDLE`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_is_ready(
-    sys: *mut shaketray_system,
-    out: *mut bool,
-) -> shaketray_status {
-    run_on(sys, |e| put(out, "out", e.is_ready()))
+    run_read(sys, |e| {
+        let counts = e.counts();
+        let meter_samples = match e.reading() {
+            Reading::Meter { samples, .. } => samples,
+            _ => 0,
+        };
+        let info = shaketray_info {
+            size: 0,
+            dimension: e.head().config.dimension,
+            ready: e.is_ready(),
+            capacity: e.capacity() as u64,
+            particles: e.len() as u64,
+            large: counts.large as u64,
+            small: counts.small as u64,
+            step: e.step_count(),
+            time: e.time(),
+            meter_samples,
+        };
+        write_struct(out, "out", info)
+    })
 }
 
 /// The system's parameters into `*out` (those it was created with; after
-/// `shaketray_snapshot_restore`, the physical ones are the snapshot's).
+/// `shaketray_snapshot_restore`, the physical ones are the snapshot's); set `out->size`
+/// first.
 ///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_BAD_HANDLE`.
+/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+/// `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE`.
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_get_params(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     out: *mut shaketray_params,
 ) -> shaketray_status {
-    run_on(sys, |e| put(out, "out", params_of(&e.head().config)))
+    run_read(sys, |e| {
+        write_struct(out, "out", params_of(&e.head().config))
+    })
 }
 
-/// The work counters into `*out`.
+/// The work counters into `*out`; set `out->size` first.
 ///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER` or
-/// `SHAKETRAY_STATUS_BAD_HANDLE`.
+/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+/// `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE`.
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_get_counters(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     out: *mut shaketray_counters,
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         let c = e.counters();
         let p = e.head().placement;
-        put(
-            out,
-            "out",
-            shaketray_counters {
-                contacts: c.contacts,
-                listed_pairs: c.listed_pairs,
-                neighbour_builds: c.neighbour_builds,
-                neighbour_fallbacks: c.neighbour_fallbacks,
-                deepest_overlap: c.deepest_overlap,
-                deepest_overlap_seen: c.deepest_overlap_seen,
-                placement_iterations: u64::from(p.iterations),
-                placement_max_overlap: p.max_overlap_fraction,
-            },
-        )
+        let counters = shaketray_counters {
+            size: 0,
+            contacts: c.contacts,
+            listed_pairs: c.listed_pairs,
+            neighbour_builds: c.neighbour_builds,
+            neighbour_fallbacks: c.neighbour_fallbacks,
+            deepest_overlap: c.deepest_overlap,
+            deepest_overlap_seen: c.deepest_overlap_seen,
+            placement_iterations: u64::from(p.iterations),
+            placement_max_overlap: p.max_overlap_fraction,
+        };
+        write_struct(out, "out", counters)
+    })
+}
+
+/// Where the time went since the state was set (see `shaketray_profile`) into `*out`;
+/// set `out->size` first.
+///
+/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
+/// `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE`.
+#[no_mangle]
+pub unsafe extern "C" fn shaketray_get_profile(
+    sys: *const shaketray_system,
+    out: *mut shaketray_profile,
+) -> shaketray_status {
+    run_read(sys, |e| {
+        let p = &e.head().profile;
+        let profile = shaketray_profile {
+            size: 0,
+            steps: p.steps,
+            step_seconds: p.step,
+            neighbour_seconds: p.phases.neighbours,
+            force_seconds: p.phases.forces,
+            integration_seconds: p.phases.integration,
+            meter_seconds: p.meter,
+            order_parameter_calls: p.order_parameter_calls,
+            order_parameter_seconds: p.order_parameter,
+            placement_seconds: p.placement,
+        };
+        write_struct(out, "out", profile)
     })
 }
 
@@ -1389,7 +1463,7 @@ pub unsafe extern "C" fn shaketray_get_counters(
 /// `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL` (nothing written).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_copy_positions(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     buf: *mut f64,
     len: usize,
     needed: *mut usize,
@@ -1404,7 +1478,7 @@ pub unsafe extern "C" fn shaketray_copy_positions(
 /// `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL` (nothing written).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_copy_velocities(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     buf: *mut f64,
     len: usize,
     needed: *mut usize,
@@ -1416,13 +1490,13 @@ pub unsafe extern "C" fn shaketray_copy_velocities(
 /// particle and axis, checked against `len`, written by `write` into a buffer that holds
 /// them all.
 unsafe fn copy_per_axis(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     buf: *mut f64,
     len: usize,
     needed: *mut usize,
     write: impl FnOnce(&dyn Engine, *mut f64),
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         let n = e.len() * e.head().config.dimension as usize;
         put_opt(needed, "needed", n)?;
         if let Some(buf) = out_buffer(buf, len, n, "buf")? {
@@ -1440,12 +1514,12 @@ unsafe fn copy_per_axis(
 /// `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL` (nothing written).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_copy_species(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     buf: *mut u8,
     len: usize,
     needed: *mut usize,
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         let codes = e.species_codes();
         put_opt(needed, "needed", codes.len())?;
         if let Some(buf) = out_buffer(buf, len, codes.len(), "buf")? {
@@ -1456,20 +1530,20 @@ pub unsafe extern "C" fn shaketray_copy_species(
 }
 
 /// The order parameter Phi (Eq. 7 of the paper) on an M x M grid (M = 40 in the paper)
-/// into `*out`, in [-1, 1]: positive for stripes across the oscillation, negative for
-/// stripes along it. 2D only; needs 2 M^2 <= the cell capacity (M <= 64 up to 8192
-/// particles).
+/// into `*out`, in [-1, 1]: near +1 for stripes parallel to the oscillation (along x),
+/// near -1 for stripes perpendicular to it (MODEL.md section 5). 2D only; needs
+/// 2 M^2 <= the cell capacity (M <= 64 up to 8192 particles).
 ///
 /// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
 /// `SHAKETRAY_STATUS_BAD_HANDLE`, `SHAKETRAY_STATUS_WRONG_DIMENSION`,
 /// `SHAKETRAY_STATUS_INVALID_ARGUMENT` (M = 0) or `SHAKETRAY_STATUS_CAPACITY_EXCEEDED`.
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_order_parameter(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     m: u32,
     out: *mut f64,
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         check_out(out, "out")?;
         let phi = e.order_parameter(m as usize)?;
         put(out, "out", phi)
@@ -1484,10 +1558,10 @@ pub unsafe extern "C" fn shaketray_order_parameter(
 /// `SHAKETRAY_STATUS_NO_VALUE` (fewer than 2 L particles).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_large_spacing(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         check_out(out, "out")?;
         let v = e.large_spacing()?;
         put(out, "out", v)
@@ -1505,10 +1579,10 @@ pub unsafe extern "C" fn shaketray_large_spacing(
 /// than 2 L particles) or `SHAKETRAY_STATUS_CAPACITY_EXCEEDED` (more than 4096 L).
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_mean_large_spacing(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         check_out(out, "out")?;
         let v = meter_value(e, "x_ave^L", |mean, _| mean)?;
         put(out, "out", v)
@@ -1522,38 +1596,13 @@ pub unsafe extern "C" fn shaketray_mean_large_spacing(
 /// Returns the statuses of `shaketray_mean_large_spacing`.
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_msd(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         check_out(out, "out")?;
         let v = meter_value(e, "the MSD", |_, msd| msd)?;
         put(out, "out", v)
-    })
-}
-
-/// The number of states the 1D meter has sampled into `*out` (0 when it has none or
-/// cannot run). 1D only.
-///
-/// Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
-/// `SHAKETRAY_STATUS_BAD_HANDLE` or `SHAKETRAY_STATUS_WRONG_DIMENSION`.
-#[no_mangle]
-pub unsafe extern "C" fn shaketray_meter_samples(
-    sys: *mut shaketray_system,
-    out: *mut u64,
-) -> shaketray_status {
-    run_on(sys, |e| {
-        let samples = match e.reading() {
-            Reading::NotLine => {
-                return Err(fail!(
-                    WrongDimension,
-                    "the agglutination meter is 1D; this system is 2D"
-                ))
-            }
-            Reading::Meter { samples, .. } => samples,
-            _ => 0,
-        };
-        put(out, "out", samples)
     })
 }
 
@@ -1566,10 +1615,10 @@ pub unsafe extern "C" fn shaketray_meter_samples(
 /// `SHAKETRAY_STATUS_BAD_HANDLE`.
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_state_hash(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     out: *mut u64,
 ) -> shaketray_status {
-    run_on(sys, |e| put(out, "out", e.state_hash()))
+    run_read(sys, |e| put(out, "out", e.state_hash()))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1587,12 +1636,12 @@ pub unsafe extern "C" fn shaketray_state_hash(
 /// `SHAKETRAY_STATUS_BUFFER_TOO_SMALL`.
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_snapshot_write(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     buf: *mut u8,
     len: usize,
     size: *mut usize,
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         let ready = if e.is_ready() {
             Ok(())
         } else {
@@ -1672,12 +1721,12 @@ pub unsafe extern "C" fn shaketray_snapshot_restore(
 /// the meter holds) or `SHAKETRAY_STATUS_BUFFER_TOO_SMALL`.
 #[no_mangle]
 pub unsafe extern "C" fn shaketray_meter_write(
-    sys: *mut shaketray_system,
+    sys: *const shaketray_system,
     buf: *mut u8,
     len: usize,
     size: *mut usize,
 ) -> shaketray_status {
-    run_on(sys, |e| {
+    run_read(sys, |e| {
         running_meter(e, "the meter's saved state")?;
         write_sized(buf, len, size, e.meter_size(), Ok(()), |b| e.write_meter(b))
     })
@@ -1723,9 +1772,10 @@ mod tests {
 
     #[test]
     fn a_panic_becomes_a_status_and_poisons_the_handle() {
-        let mut p = core::mem::MaybeUninit::uninit();
+        let mut p = core::mem::MaybeUninit::<shaketray_params>::zeroed();
         let mut sys = core::ptr::null_mut();
         unsafe {
+            (*p.as_mut_ptr()).size = core::mem::size_of::<shaketray_params>() as u32;
             assert_eq!(shaketray_params_default(2, p.as_mut_ptr()), Status::Ok);
             assert_eq!(shaketray_new(p.as_ptr(), 10, &mut sys), Status::Ok);
             let status = run_on(sys, |_| panic!("deliberate"));

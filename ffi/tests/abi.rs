@@ -25,12 +25,12 @@ fn golden_hex(key: &str) -> u64 {
 }
 
 fn defaults(dimension: u32) -> shaketray_params {
-    let mut p = MaybeUninit::uninit();
-    assert_eq!(
-        unsafe { shaketray_params_default(dimension, p.as_mut_ptr()) },
-        St::Ok
-    );
-    unsafe { p.assume_init() }
+    let mut p = MaybeUninit::<shaketray_params>::zeroed();
+    unsafe {
+        (*p.as_mut_ptr()).size = size_of::<shaketray_params>() as u32;
+        assert_eq!(shaketray_params_default(dimension, p.as_mut_ptr()), St::Ok);
+        p.assume_init()
+    }
 }
 
 fn message(sys: *const shaketray_system) -> String {
@@ -56,17 +56,55 @@ impl Drop for Sys {
 }
 
 impl Sys {
-    fn area_fractions(p: &shaketray_params, rho_l: f64, rho_s: f64, seed: u64) -> Sys {
+    /// `shaketray_new`, then `set` on the new handle; a failure is freed.
+    fn create(
+        p: &shaketray_params,
+        capacity: usize,
+        set: impl FnOnce(*mut shaketray_system) -> St,
+    ) -> Result<Sys, St> {
         let mut sys = null_mut();
-        let status = unsafe { shaketray_new_area_fractions(p, rho_l, rho_s, seed, &mut sys) };
+        let status = unsafe { shaketray_new(p, capacity, &mut sys) };
+        if status != St::Ok {
+            assert!(sys.is_null());
+            return Err(status);
+        }
+        let sys = Sys(sys);
+        match set(sys.0) {
+            St::Ok => Ok(sys),
+            status => Err(status),
+        }
+    }
+    fn new(p: &shaketray_params, capacity: usize) -> Sys {
+        Sys::create(p, capacity, |_| St::Ok).unwrap_or_else(|s| panic!("{s:?}"))
+    }
+    fn area_fractions(p: &shaketray_params, rho_l: f64, rho_s: f64, seed: u64) -> Sys {
+        let (mut nl, mut ns) = (0, 0);
+        let status =
+            unsafe { shaketray_counts_for_area_fractions(p, rho_l, rho_s, &mut nl, &mut ns) };
         assert_eq!(status, St::Ok, "{}", message(null()));
-        Sys(sys)
+        let set = |sys| unsafe { shaketray_set_area_fractions(sys, rho_l, rho_s, seed) };
+        Sys::create(p, nl + ns, set).unwrap_or_else(|s| panic!("{s:?}"))
     }
     fn block(p: &shaketray_params, n_l: usize, n_s: usize) -> Sys {
-        let mut sys = null_mut();
-        let status = unsafe { shaketray_new_block(p, n_l, n_s, &mut sys) };
-        assert_eq!(status, St::Ok, "{}", message(null()));
-        Sys(sys)
+        let set = |sys| unsafe { shaketray_set_block(sys, n_l, n_s) };
+        Sys::create(p, n_l + n_s, set).unwrap_or_else(|s| panic!("{s:?}"))
+    }
+    fn explicit(
+        p: &shaketray_params,
+        species: &[u8],
+        x: &[f64],
+        v: &[f64],
+        step: u64,
+    ) -> Result<Sys, St> {
+        let n = species.len();
+        Sys::create(p, n, |sys| unsafe {
+            shaketray_set_explicit(sys, n, species.as_ptr(), x.as_ptr(), v.as_ptr(), step)
+        })
+    }
+    fn info(&self) -> shaketray_info {
+        let mut info = shaketray_info::default();
+        assert_eq!(unsafe { shaketray_get_info(self.0, &mut info) }, St::Ok);
+        info
     }
     fn step(&self, n: u64) {
         let status = unsafe { shaketray_step(self.0, n) };
@@ -78,9 +116,7 @@ impl Sys {
         h
     }
     fn len(&self) -> usize {
-        let mut n = 0;
-        assert_eq!(unsafe { shaketray_particle_count(self.0, &mut n) }, St::Ok);
-        n
+        self.info().particles as usize
     }
     fn positions(&self) -> Vec<f64> {
         let mut needed = 0;
@@ -134,9 +170,8 @@ impl Sys {
     }
     /// (samples, x_ave^L bits, MSD bits) of the 1D meter.
     fn meter_bits(&self) -> (u64, u64, u64) {
-        let (mut n, mut mean, mut msd) = (0, 0.0, 0.0);
+        let (n, mut mean, mut msd) = (self.info().meter_samples, 0.0, 0.0);
         unsafe {
-            assert_eq!(shaketray_meter_samples(self.0, &mut n), St::Ok);
             assert_eq!(shaketray_mean_large_spacing(self.0, &mut mean), St::Ok);
             assert_eq!(shaketray_msd(self.0, &mut msd), St::Ok);
         }
@@ -185,12 +220,8 @@ fn default_case_after_1000_steps_matches_the_golden_hash() {
         assert_eq!(vel[2 * i..2 * i + 2], kernel.velocities()[i]);
     }
     assert_eq!(sys.species(), kernel.species_codes());
-    let (mut t, mut n) = (0.0, 0);
-    unsafe {
-        assert_eq!(shaketray_time(sys.0, &mut t), St::Ok);
-        assert_eq!(shaketray_step_count(sys.0, &mut n), St::Ok);
-    }
-    assert_eq!((t, n), (kernel.time(), 1000));
+    let info = sys.info();
+    assert_eq!((info.time, info.step), (kernel.time(), 1000));
     let c = sys.counters();
     assert_eq!(c.contacts, kernel.counters().contacts);
     assert_eq!(c.neighbour_builds, kernel.counters().neighbour_builds);
@@ -210,7 +241,7 @@ fn default_case_after_1000_steps_matches_the_golden_hash() {
 fn version_statuses_and_struct_sizes() {
     let v = unsafe { CStr::from_ptr(shaketray_version()) };
     assert_eq!(v.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
-    for code in 0..=16 {
+    for code in 0..=17 {
         let name = unsafe { CStr::from_ptr(shaketray_status_name(code)) };
         assert!(name.to_str().unwrap().starts_with("SHAKETRAY_STATUS_"));
         let text = unsafe { CStr::from_ptr(shaketray_status_message(code)) };
@@ -218,8 +249,6 @@ fn version_statuses_and_struct_sizes() {
     }
     let unknown = unsafe { CStr::from_ptr(shaketray_status_message(-3)) };
     assert_eq!(unknown.to_str().unwrap(), "unknown status code");
-    assert_eq!(shaketray_params_size(), size_of::<shaketray_params>());
-    assert_eq!(shaketray_counters_size(), size_of::<shaketray_counters>());
 }
 
 #[test]
@@ -227,10 +256,10 @@ fn invalid_params_are_refused_with_the_kernels_message() {
     let mut p = defaults(2);
     p.species[1].mass = -2.0;
     let mut sys = null_mut();
-    let status = unsafe { shaketray_new_area_fractions(&p, 0.3, 0.25, 1, &mut sys) };
+    let status = unsafe { shaketray_new(&p, 3000, &mut sys) };
     assert_eq!(status, St::InvalidParams);
     assert!(sys.is_null());
-    assert_eq!(message(null()), "mass m_S = -2 must be positive");
+    assert_eq!(message(null()), "mass m_S = -2 must be positive (> 0)");
     assert_eq!(unsafe { shaketray_params_validate(&p) }, St::InvalidParams);
 
     let mut p = defaults(2);
@@ -243,9 +272,12 @@ fn invalid_params_are_refused_with_the_kernels_message() {
     );
 
     let mut p = defaults(2);
-    p.internal_cookie = 0;
-    assert_eq!(unsafe { shaketray_params_validate(&p) }, St::InvalidParams);
-    assert!(message(null()).contains("shaketray_params_default"));
+    p.size = 0;
+    assert_eq!(
+        unsafe { shaketray_params_validate(&p) },
+        St::UnknownStructSize
+    );
+    assert!(message(null()).contains("sizeof(shaketray_params)"));
 
     for bad in [
         |p: &mut shaketray_params| p.meter_end = 50.0,
@@ -259,9 +291,9 @@ fn invalid_params_are_refused_with_the_kernels_message() {
         bad(&mut p);
         assert_eq!(unsafe { shaketray_params_validate(&p) }, St::InvalidParams);
     }
-    let mut out = MaybeUninit::uninit();
+    let mut out = defaults(2);
     assert_eq!(
-        unsafe { shaketray_params_default(3, out.as_mut_ptr()) },
+        unsafe { shaketray_params_default(3, &mut out) },
         St::InvalidArgument
     );
 }
@@ -277,7 +309,12 @@ fn null_pointers_and_bad_handles_give_statuses() {
         assert_eq!(shaketray_new(&p, 10, null_mut()), St::NullPointer);
         assert_eq!(shaketray_step(null_mut(), 1), St::NullPointer);
         assert_eq!(message(null()), "sys is NULL");
-        assert_eq!(shaketray_time(null_mut(), &mut x), St::NullPointer);
+        let mut info = shaketray_info::default();
+        assert_eq!(shaketray_get_info(null(), &mut info), St::NullPointer);
+        assert_eq!(
+            shaketray_order_parameter(null(), 40, &mut x),
+            St::NullPointer
+        );
         assert_eq!(shaketray_free(null_mut()), St::Ok);
         assert_eq!(shaketray_params_default(2, null_mut()), St::NullPointer);
 
@@ -361,8 +398,9 @@ fn capacity_dimension_and_readiness_are_checked() {
             shaketray_system_size(2, usize::MAX, &mut size, &mut align),
             St::CapacityExceeded
         );
+        let (mut nl, mut ns) = (0, 0);
         assert_eq!(
-            shaketray_new_area_fractions(&p1, 0.3, 0.25, 1, &mut sys),
+            shaketray_counts_for_area_fractions(&p1, 0.3, 0.25, &mut nl, &mut ns),
             St::WrongDimension
         );
 
@@ -370,9 +408,7 @@ fn capacity_dimension_and_readiness_are_checked() {
             assert_eq!(shaketray_new(&p2, 100, &mut sys), St::Ok);
             Sys(sys)
         };
-        let mut cap = 0;
-        assert_eq!(shaketray_capacity(empty.0, &mut cap), St::Ok);
-        assert_eq!(cap, 8192);
+        assert_eq!(empty.info().capacity, 8192);
         assert_eq!(shaketray_step(empty.0, 1), St::NotReady);
         assert_eq!(
             shaketray_snapshot_write(empty.0, null_mut(), 0, null_mut()),
@@ -532,22 +568,9 @@ fn explicit_states_are_validated_and_round_trip() {
     let species = [0u8, 1, 1];
     let pos = [1.0, 1.0, 5.0, 5.0, -3.0, 41.5];
     let vel = [0.5, 0.0, 0.0, -0.5, 1.0, 1.0];
-    let mut sys = null_mut();
     unsafe {
-        let status = shaketray_new_explicit(
-            &p,
-            3,
-            species.as_ptr(),
-            pos.as_ptr(),
-            vel.as_ptr(),
-            42,
-            &mut sys,
-        );
-        assert_eq!(status, St::Ok, "{}", message(null()));
-        let sys = Sys(sys);
-        let mut n = 0;
-        shaketray_step_count(sys.0, &mut n);
-        assert_eq!(n, 42);
+        let sys = Sys::explicit(&p, &species, &pos, &vel, 42).unwrap();
+        assert_eq!(sys.info().step, 42);
         let x = sys.positions();
         assert_eq!(&x[..4], &pos[..4]);
         assert!(
@@ -641,7 +664,6 @@ fn the_1d_meter_matches_the_kernels_and_restarts_on_restore() {
     p.meter_end = 0.05;
     let sys = Sys::block(&p, 8, 16);
     let mut x = 0.0;
-    let mut samples = 0;
     unsafe {
         assert_eq!(shaketray_mean_large_spacing(sys.0, &mut x), St::NoValue);
         assert!(
@@ -650,8 +672,7 @@ fn the_1d_meter_matches_the_kernels_and_restarts_on_restore() {
             message(sys.0)
         );
         sys.step(600);
-        assert_eq!(shaketray_meter_samples(sys.0, &mut samples), St::Ok);
-        assert_eq!(samples, 301, "steps 200..=500");
+        assert_eq!(sys.info().meter_samples, 301, "steps 200..=500");
     }
 
     let params = Params::paper_1d();
@@ -692,8 +713,8 @@ fn the_1d_meter_matches_the_kernels_and_restarts_on_restore() {
     unsafe {
         shaketray_mean_large_spacing(resumed.0, &mut mean2);
         shaketray_msd(resumed.0, &mut msd2);
-        shaketray_meter_samples(resumed.0, &mut samples);
     }
+    let samples = resumed.info().meter_samples;
     assert_eq!(
         (mean2.to_bits(), msd2.to_bits(), samples),
         (mean.to_bits(), msd.to_bits(), 301)
@@ -876,24 +897,11 @@ fn systems_of_262144_particles() {
     let vel: Vec<f64> = (0..2 * n)
         .map(|k| if k % 2 == 0 { 1.0 } else { 0.0 })
         .collect();
-    let mut sys = null_mut();
     unsafe {
-        let s = shaketray_new_explicit(
-            &p,
-            n,
-            species.as_ptr(),
-            pos.as_ptr(),
-            vel.as_ptr(),
-            0,
-            &mut sys,
-        );
-        assert_eq!(s, St::Ok, "{}", message(null()));
-        let sys = Sys(sys);
+        let sys = Sys::explicit(&p, &species, &pos, &vel, 0).unwrap();
         assert_eq!(sys.len(), n);
         sys.step(2);
-        let mut cap = 0;
-        shaketray_capacity(sys.0, &mut cap);
-        assert_eq!(cap, SHAKETRAY_MAX_PARTICLES);
+        assert_eq!(sys.info().capacity, SHAKETRAY_MAX_PARTICLES as u64);
         let s = shaketray_set_explicit(
             sys.0,
             n + 1,
@@ -909,19 +917,8 @@ fn systems_of_262144_particles() {
     p.box_size = n as f64 * spacing;
     let line: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * spacing).collect();
     let still = vec![0.0; n];
-    let mut sys = null_mut();
     unsafe {
-        let s = shaketray_new_explicit(
-            &p,
-            n,
-            species.as_ptr(),
-            line.as_ptr(),
-            still.as_ptr(),
-            0,
-            &mut sys,
-        );
-        assert_eq!(s, St::Ok, "{}", message(null()));
-        let sys = Sys(sys);
+        let sys = Sys::explicit(&p, &species, &line, &still, 0).unwrap();
         sys.step(2);
         let mut x = 0.0;
         assert_eq!(shaketray_mean_large_spacing(sys.0, &mut x), St::NoValue);
@@ -933,34 +930,20 @@ fn systems_of_262144_particles() {
 fn fuzz_findings_stay_fixed() {
     let (p1, p2) = (defaults(1), defaults(2));
     let explicit = |p: &shaketray_params, species: &[u8], x: &[f64], v: &[f64]| {
-        let mut sys = null_mut();
-        let s = unsafe {
-            shaketray_new_explicit(
-                p,
-                species.len(),
-                species.as_ptr(),
-                x.as_ptr(),
-                v.as_ptr(),
-                0,
-                &mut sys,
-            )
-        };
-        assert_eq!(s, St::Ok, "{}", message(null()));
-        Sys(sys)
+        Sys::explicit(p, species, x, v, 0).unwrap_or_else(|s| panic!("{s:?}: {}", message(null())))
     };
 
     // C1: counts that cannot fit are a placement that cannot succeed, refused at once
     // (30 L of 1 cm on a 20 cm line; 3000 L discs in a 40 cm box), not an invalid argument.
     for (p, n) in [(&p1, 30), (&p2, 3000)] {
-        let mut sys = null_mut();
-        let s = unsafe { shaketray_new_random(p, n, 0, 1, &mut sys) };
-        assert_eq!(s, St::PlacementFailed, "{}", message(null()));
-        assert!(sys.is_null());
-        assert!(
-            message(null()).contains("cannot be placed"),
-            "{}",
-            message(null())
-        );
+        let mut last = String::new();
+        let s = Sys::create(p, n, |sys| {
+            let s = unsafe { shaketray_set_random(sys, n, 0, 1) };
+            last = message(sys);
+            s
+        });
+        assert_eq!(s.err(), Some(St::PlacementFailed), "{last}");
+        assert!(last.contains("cannot be placed"), "{last}");
         if p.dimension == 2 {
             let small = Sys::area_fractions(p, 0.01, 0.01, 1);
             let s = unsafe { shaketray_set_random(small.0, n, 0, 1) };
@@ -999,11 +982,7 @@ fn fuzz_findings_stay_fixed() {
         unsafe { shaketray_step(stopped.0, 1) },
         St::SimulationFailed
     );
-    let samples = |sys: &Sys| {
-        let mut n = 0;
-        assert_eq!(unsafe { shaketray_meter_samples(sys.0, &mut n) }, St::Ok);
-        n
-    };
+    let samples = |sys: &Sys| sys.info().meter_samples;
     let before = samples(&stopped);
     assert!(before > 0);
     assert_eq!(stopped.restore(b"SHAKETRY"), St::SnapshotTruncated);
@@ -1037,7 +1016,275 @@ fn fuzz_findings_stay_fixed() {
         "{}",
         message(target.0)
     );
-    let mut ready = true;
-    assert_eq!(unsafe { shaketray_is_ready(target.0, &mut ready) }, St::Ok);
-    assert!(!ready && target.len() == 0);
+    assert!(!target.info().ready && target.len() == 0);
+}
+
+/// The params struct of an older header: everything up to `overlap_limit`, without the
+/// two placement fields that follow it in this version.
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct OldParams {
+    size: u32,
+    dimension: u32,
+    box_size: f64,
+    dt: f64,
+    stiffness: f64,
+    amplitude: f64,
+    frequency: f64,
+    species: [shaketray_species_params; 2],
+    restitution: [[f64; 2]; 2],
+    meter_start: f64,
+    meter_end: f64,
+    neighbour_skin: f64,
+    overlap_limit: f64,
+}
+
+/// An old struct followed by bytes the library must never touch.
+#[repr(C)]
+struct Guarded<T> {
+    value: T,
+    guard: [u64; 8],
+}
+
+const GUARD: u64 = 0xa5a5_a5a5_a5a5_a5a5;
+
+#[test]
+fn an_older_smaller_struct_is_read_and_written_only_for_its_bytes() {
+    assert_eq!(size_of::<OldParams>() + 16, size_of::<shaketray_params>());
+    let mut old = Guarded {
+        value: unsafe { MaybeUninit::<OldParams>::zeroed().assume_init() },
+        guard: [GUARD; 8],
+    };
+    old.value.size = size_of::<OldParams>() as u32;
+    let old_ptr = &mut old.value as *mut OldParams as *mut shaketray_params;
+    unsafe {
+        // The defaults fill what the old struct has, and nothing past it.
+        assert_eq!(shaketray_params_default(2, old_ptr), St::Ok);
+        assert_eq!(old.guard, [GUARD; 8], "written past the old struct");
+        assert_eq!(old.value.size as usize, size_of::<OldParams>(), "size kept");
+        assert_eq!((old.value.box_size, old.value.overlap_limit), (40.0, 0.9));
+        // A system made from it has the caller's fields and the defaults for the rest.
+        old.value.box_size = 30.0;
+        let mut sys = null_mut();
+        assert_eq!(
+            shaketray_new(old_ptr, 100, &mut sys),
+            St::Ok,
+            "{}",
+            message(null())
+        );
+        let sys = Sys(sys);
+        let mut now = defaults(1);
+        assert_eq!(shaketray_get_params(sys.0, &mut now), St::Ok);
+        assert_eq!(now.size as usize, size_of::<shaketray_params>());
+        assert_eq!((now.dimension, now.box_size), (2, 30.0));
+        assert_eq!(
+            (now.placement_tolerance, now.placement_max_iterations),
+            (0.01, 100_000),
+            "defaults for the fields the old struct lacks"
+        );
+        // Reading back into the old struct writes only its bytes.
+        old.value.box_size = 0.0;
+        assert_eq!(shaketray_get_params(sys.0, old_ptr), St::Ok);
+        assert_eq!((old.value.box_size, old.guard), (30.0, [GUARD; 8]));
+
+        // The same for an output struct: counters of an old size, here two fields.
+        assert_eq!(shaketray_set_area_fractions(sys.0, 0.1, 0.1, 1), St::Ok);
+        sys.step(10);
+        #[repr(C)]
+        struct OldCounters {
+            size: u32,
+            contacts: u64,
+        }
+        let mut c = Guarded {
+            value: OldCounters {
+                size: size_of::<OldCounters>() as u32,
+                contacts: u64::MAX,
+            },
+            guard: [GUARD; 8],
+        };
+        let c_ptr = &mut c.value as *mut OldCounters as *mut shaketray_counters;
+        assert_eq!(shaketray_get_counters(sys.0, c_ptr), St::Ok);
+        assert_eq!(c.value.contacts, sys.counters().contacts);
+        assert_eq!((c.value.size, c.guard), (16, [GUARD; 8]));
+    }
+}
+
+#[test]
+fn an_unknown_struct_size_is_refused_and_nothing_is_touched() {
+    let p = defaults(2);
+    let sys = Sys::area_fractions(&p, 0.05, 0.05, 1);
+    let current = size_of::<shaketray_params>() as u32;
+    // A newer, larger struct; no size at all; sizes that no version has.
+    for size in [current + 8, 0, 4, 12, u32::MAX] {
+        let mut bigger = Guarded {
+            value: defaults(2),
+            guard: [GUARD; 8],
+        };
+        bigger.value.size = size;
+        bigger.value.box_size = -1.0;
+        let before = bigger.value;
+        let mut out = null_mut();
+        unsafe {
+            assert_eq!(
+                shaketray_new(&bigger.value, 10, &mut out),
+                St::UnknownStructSize
+            );
+            assert!(out.is_null());
+            let text = message(null());
+            assert!(text.contains(&format!("params->size = {size}")), "{text}");
+            assert_eq!(
+                shaketray_params_default(2, &mut bigger.value),
+                St::UnknownStructSize
+            );
+            assert_eq!(
+                shaketray_get_params(sys.0, &mut bigger.value),
+                St::UnknownStructSize
+            );
+            assert!(message(sys.0).contains("out->size"), "{}", message(sys.0));
+        }
+        assert_eq!(bigger.value, before, "size {size}: the struct was written");
+        assert_eq!(bigger.guard, [GUARD; 8]);
+        let mut info = shaketray_info {
+            size,
+            ..shaketray_info::default()
+        };
+        assert_eq!(
+            unsafe { shaketray_get_info(sys.0, &mut info) },
+            St::UnknownStructSize
+        );
+        assert_eq!(info.particles, 0, "size {size}: info written");
+    }
+    assert!(
+        message(sys.0).contains("newer shaketray.h"),
+        "{}",
+        message(sys.0)
+    );
+}
+
+#[test]
+fn the_profile_says_where_the_time_went() {
+    let p = defaults(2);
+    let sys = Sys::area_fractions(&p, 0.3, 0.25, 1);
+    let profile = |sys: &Sys| {
+        let mut out = shaketray_profile::default();
+        assert_eq!(unsafe { shaketray_get_profile(sys.0, &mut out) }, St::Ok);
+        out
+    };
+    let placed = profile(&sys);
+    assert_eq!((placed.steps, placed.step_seconds), (0, 0.0));
+    assert!(placed.placement_seconds > 0.0, "{placed:?}");
+    sys.step(200);
+    let mut phi = 0.0;
+    for _ in 0..3 {
+        assert_eq!(
+            unsafe { shaketray_order_parameter(sys.0, 40, &mut phi) },
+            St::Ok
+        );
+    }
+    let t = profile(&sys);
+    assert_eq!((t.steps, t.order_parameter_calls), (200, 3));
+    let phases = t.neighbour_seconds + t.force_seconds + t.integration_seconds;
+    assert!(t.neighbour_seconds > 0.0 && t.force_seconds > 0.0 && t.integration_seconds > 0.0);
+    assert!(
+        phases <= t.step_seconds && t.order_parameter_seconds > 0.0,
+        "{t:?}"
+    );
+    assert_eq!(
+        (t.meter_seconds, t.placement_seconds),
+        (0.0, placed.placement_seconds)
+    );
+    // A new state starts a new profile; the timed steps gave the untimed kernel's bits.
+    let mut kernel = zeroed::<Paper2D>();
+    let params = Params::paper_2d();
+    let counts = params.counts_for_area_fractions(0.3, 0.25).unwrap();
+    kernel
+        .init_random(&params, counts, 1, &PlacementOptions::default())
+        .unwrap();
+    kernel.step(200).unwrap();
+    assert_eq!(sys.hash(), kernel.state_hash());
+    assert_eq!(
+        unsafe { shaketray_set_area_fractions(sys.0, 0.1, 0.1, 2) },
+        St::Ok
+    );
+    assert_eq!(profile(&sys).steps, 0);
+    // 1D: the meter's sampling is timed too.
+    let mut p1 = defaults(1);
+    p1.meter_start = 0.0;
+    let line = Sys::block(&p1, 8, 16);
+    line.step(100);
+    let t = profile(&line);
+    assert_eq!(t.steps, 100);
+    assert!(
+        t.meter_seconds > 0.0 && t.meter_seconds < t.step_seconds,
+        "{t:?}"
+    );
+}
+
+#[test]
+fn a_step_past_the_largest_step_count_is_refused() {
+    let p = defaults(2);
+    let sys = Sys::explicit(&p, &[0], &[1.0, 1.0], &[0.0, 0.0], u64::MAX - 1).unwrap();
+    let hash = sys.hash();
+    assert_eq!(unsafe { shaketray_step(sys.0, 2) }, St::InvalidArgument);
+    assert!(
+        message(sys.0).contains("largest step count"),
+        "{}",
+        message(sys.0)
+    );
+    assert_eq!(
+        (sys.hash(), sys.info().step, sys.info().ready),
+        (hash, u64::MAX - 1, true)
+    );
+    sys.step(1);
+    assert_eq!(sys.info().step, u64::MAX);
+    assert_eq!(unsafe { shaketray_step(sys.0, 1) }, St::InvalidArgument);
+    // The same for a 1D system, which samples its meter step by step.
+    let p1 = defaults(1);
+    let line = Sys::explicit(&p1, &[0, 0], &[1.0, 5.0], &[0.0, 0.0], u64::MAX - 1).unwrap();
+    assert_eq!(unsafe { shaketray_step(line.0, 2) }, St::InvalidArgument);
+    assert_eq!(line.info().step, u64::MAX - 1);
+}
+
+#[test]
+fn a_1d_state_with_large_particles_out_of_line_order_has_no_x_ave() {
+    let mut p = defaults(1);
+    p.meter_start = 0.0;
+    // L at 1, 9, 5 (index order): 5 comes back past 9, so L_first..L_last is no block.
+    let x = [1.0, 9.0, 5.0, 15.0];
+    let sys = Sys::explicit(&p, &[0, 0, 0, 1], &x, &[0.0; 4], 0).unwrap();
+    sys.step(10);
+    let mut v = 0.0;
+    unsafe {
+        assert_eq!(shaketray_large_spacing(sys.0, &mut v), St::NoValue);
+        assert!(message(sys.0).contains("particle 2"), "{}", message(sys.0));
+        assert_eq!(shaketray_mean_large_spacing(sys.0, &mut v), St::NoValue);
+        assert!(
+            message(sys.0).contains("along the line"),
+            "{}",
+            message(sys.0)
+        );
+    }
+    assert_eq!(sys.info().meter_samples, 0);
+    // In line order, starting anywhere on the ring: fine.
+    let x = [9.0, 15.0, 1.0, 5.0];
+    let sys = Sys::explicit(&p, &[0, 0, 0, 1], &x, &[0.0; 4], 0).unwrap();
+    sys.step(10);
+    unsafe { assert_eq!(shaketray_mean_large_spacing(sys.0, &mut v), St::Ok) };
+    assert_eq!(sys.info().meter_samples, 11);
+}
+
+#[test]
+fn a_random_1d_state_numbers_its_large_particles_along_the_line() {
+    let mut p = defaults(1);
+    p.meter_start = 0.0;
+    let sys = Sys::create(&p, 14, |s| unsafe { shaketray_set_random(s, 6, 8, 3) }).unwrap();
+    let (x, species) = (sys.positions(), sys.species());
+    assert_eq!(&species[..6], &[0; 6]);
+    assert!(x[..6].windows(2).all(|w| w[0] < w[1]), "L: {:?}", &x[..6]);
+    assert!(x[6..].windows(2).all(|w| w[0] < w[1]), "S: {:?}", &x[6..]);
+    let mut v = 0.0;
+    unsafe { assert_eq!(shaketray_large_spacing(sys.0, &mut v), St::Ok) };
+    assert!((v - (x[5] - x[0]) / 5.0).abs() < 1e-12, "{v}");
+    assert_eq!(sys.info().meter_samples, 1);
+    drop(Sys::new(&p, 10));
 }

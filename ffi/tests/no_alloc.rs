@@ -38,10 +38,13 @@ type St = shaketray_status;
 #[test]
 fn the_in_place_form_never_allocates() {
     // Everything the calls below need is made first.
-    let mut p = MaybeUninit::uninit();
-    let mut line_p = MaybeUninit::uninit();
+    let mut p = MaybeUninit::<shaketray_params>::zeroed();
+    let mut line_p = MaybeUninit::<shaketray_params>::zeroed();
     let (mut size, mut align, mut line_size) = (0, 0, 0);
+    let (mut info, mut profile) = (shaketray_info::default(), shaketray_profile::default());
     unsafe {
+        (*p.as_mut_ptr()).size = size_of::<shaketray_params>() as u32;
+        (*line_p.as_mut_ptr()).size = size_of::<shaketray_params>() as u32;
         assert_eq!(shaketray_params_default(2, p.as_mut_ptr()), St::Ok);
         assert_eq!(shaketray_params_default(1, line_p.as_mut_ptr()), St::Ok);
         assert_eq!(shaketray_system_size(2, 600, &mut size, &mut align), St::Ok);
@@ -74,6 +77,10 @@ fn the_in_place_form_never_allocates() {
         let (mut phi, mut hash, mut needed, mut written) = (0.0, 0, 0, 0);
         assert_eq!(shaketray_order_parameter(sys, 40, &mut phi), St::Ok);
         assert_eq!(shaketray_state_hash(sys, &mut hash), St::Ok);
+        // The reads of structs and the timing clock allocate nothing either.
+        assert_eq!(shaketray_get_info(sys, &mut info), St::Ok);
+        assert_eq!(shaketray_get_profile(sys, &mut profile), St::Ok);
+        assert_eq!((info.step, profile.steps), (20, 20));
         let status = shaketray_copy_positions(sys, positions.as_mut_ptr(), 1, &mut needed);
         assert_eq!(status, St::BufferTooSmall);
         let status =

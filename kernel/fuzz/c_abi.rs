@@ -164,6 +164,8 @@ const SENTINEL_WORD: u64 = u64::from_ne_bytes([SENTINEL; 8]);
 /// some kind into it.
 struct Out<T> {
     words: Vec<u64>,
+    /// `words` as made (the sentinel, and a struct's size field where it has one).
+    initial: Vec<u64>,
     kind: Kind,
     _t: PhantomData<T>,
 }
@@ -177,11 +179,48 @@ impl<T: Copy> Out<T> {
     }
     fn of_kind(kind: Kind) -> Self {
         assert!(align_of::<T>() <= 8);
+        let words = vec![SENTINEL_WORD; size_of::<T>() / 8 + 2];
         Out {
-            words: vec![SENTINEL_WORD; size_of::<T>() / 8 + 2],
+            initial: words.clone(),
+            words,
             kind,
             _t: PhantomData,
         }
+    }
+    /// A struct with a leading `size` (the header's "Structs"): mostly its own size, now
+    /// and then an older one, none, one too large, or one no version has.
+    fn sized(b: &mut Bytes) -> Self {
+        let ours = size_of::<T>() as u32;
+        let size = match b.u8() % 16 {
+            0 => 0,
+            1 => ours + 8,
+            2 => 12,
+            3 => b.u32(),
+            4 | 5 => 8 * (1 + b.u8() as u32 % (ours / 8)),
+            _ => ours,
+        };
+        Self::with_size(kind(b, align_of::<T>()), size)
+    }
+    /// A valid pointer to a struct of this library's size.
+    fn valid_sized() -> Self {
+        Self::with_size(Kind::Valid, size_of::<T>() as u32)
+    }
+    fn with_size(kind: Kind, size: u32) -> Self {
+        let mut out = Self::of_kind(kind);
+        if kind != Kind::Null {
+            // SAFETY: room for a T past the pointer's (< 8) bytes of offset.
+            unsafe { (out.ptr() as *mut u32).write_unaligned(size) };
+        }
+        out.initial = out.words.clone();
+        out
+    }
+    /// The size field this struct was given (0 for a NULL pointer).
+    fn size(&mut self) -> u32 {
+        if self.kind == Kind::Null {
+            return 0;
+        }
+        // SAFETY: as in `with_size`.
+        unsafe { (self.ptr() as *const u32).read_unaligned() }
     }
     /// Into `words`, which has room for a T past 8 bytes.
     fn ptr(&mut self) -> *mut T {
@@ -191,9 +230,7 @@ impl<T: Copy> Out<T> {
         matches!(self.kind, Kind::Misaligned(_))
     }
     fn untouched(&self) -> bool {
-        self.words
-            .iter()
-            .all(|&w| w == SENTINEL_WORD)
+        self.words == self.initial
     }
     /// The value written (only after a successful call on a valid pointer).
     fn get(&self) -> T {
@@ -302,14 +339,27 @@ impl<T: Copy> InBuf<T> {
 // INVALID_ARGUMENT (the status's own documentation), checked separately.
 
 const GETTER: &[S] = &[S::Ok, S::NullPointer, S::BadHandle];
+/// A read into a struct with a size field.
+const GET_STRUCT: &[S] = &[S::Ok, S::NullPointer, S::BadHandle, S::UnknownStructSize];
 const COPY: &[S] = &[S::Ok, S::NullPointer, S::BadHandle, S::BufferTooSmall];
 const LAST_ERROR: &[S] = &[S::Ok, S::BufferTooSmall, S::NullPointer, S::BadHandle];
-const PARAMS_DEFAULT: &[S] = &[S::Ok, S::NullPointer, S::InvalidArgument];
-const PARAMS_VALIDATE: &[S] = &[S::Ok, S::NullPointer, S::InvalidParams];
+const PARAMS_DEFAULT: &[S] = &[
+    S::Ok,
+    S::NullPointer,
+    S::InvalidArgument,
+    S::UnknownStructSize,
+];
+const PARAMS_VALIDATE: &[S] = &[
+    S::Ok,
+    S::NullPointer,
+    S::InvalidParams,
+    S::UnknownStructSize,
+];
 const COUNTS: &[S] = &[
     S::Ok,
     S::NullPointer,
     S::InvalidParams,
+    S::UnknownStructSize,
     S::WrongDimension,
     S::InvalidArgument,
 ];
@@ -323,6 +373,7 @@ const NEW: &[S] = &[
     S::Ok,
     S::NullPointer,
     S::InvalidParams,
+    S::UnknownStructSize,
     S::CapacityExceeded,
     S::OutOfMemory,
 ];
@@ -365,6 +416,7 @@ const INIT_IN: &[S] = &[
     S::Ok,
     S::NullPointer,
     S::InvalidParams,
+    S::UnknownStructSize,
     S::CapacityExceeded,
     S::BufferTooSmall,
     S::InvalidArgument,
@@ -376,6 +428,8 @@ const STEP: &[S] = &[
     S::BadHandle,
     S::NotReady,
     S::SimulationFailed,
+    // A step count past u64::MAX.
+    S::InvalidArgument,
 ];
 const ORDER_PARAMETER: &[S] = &[
     S::Ok,
@@ -401,7 +455,6 @@ const METER: &[S] = &[
     S::NoValue,
     S::CapacityExceeded,
 ];
-const METER_SAMPLES: &[S] = &[S::Ok, S::NullPointer, S::BadHandle, S::WrongDimension];
 const SNAPSHOT_WRITE: &[S] = &[
     S::Ok,
     S::NullPointer,
@@ -418,14 +471,6 @@ const SNAPSHOT_RESTORE: &[S] = &[
     S::SnapshotIncompatible,
     S::SimulationFailed,
 ];
-
-/// `a` and `b` together (a creation function's statuses are those of `shaketray_new` and
-/// of the `shaketray_set_*` it calls).
-fn union(a: &[S], b: &[S]) -> Vec<S> {
-    let mut v = a.to_vec();
-    v.extend(b.iter().filter(|s| !a.contains(s)));
-    v
-}
 
 /// `message`: the failure's message, for the report (read only when it fails).
 fn assert_allowed(
@@ -524,45 +569,54 @@ struct Seen {
     step: u64,
 }
 
+unsafe fn info_of(h: *mut shaketray_system) -> shaketray_info {
+    let mut info = shaketray_info::default();
+    assert_eq!(shaketray_get_info(h, &mut info), S::Ok);
+    let (d, n) = (info.dimension, info.particles);
+    assert!(d == 1 || d == 2, "dimension {d}");
+    assert_eq!(info.large + info.small, n, "L + S != N");
+    assert!(
+        n <= info.capacity,
+        "{n} particles in a capacity of {}",
+        info.capacity
+    );
+    info
+}
+
 unsafe fn seen(h: *mut shaketray_system) -> Seen {
-    let (mut hash, mut ready, mut count, mut step) = (0, false, 0, 0);
+    let mut hash = 0;
     assert_eq!(shaketray_state_hash(h, &mut hash), S::Ok);
-    assert_eq!(shaketray_is_ready(h, &mut ready), S::Ok);
-    assert_eq!(shaketray_particle_count(h, &mut count), S::Ok);
-    assert_eq!(shaketray_step_count(h, &mut step), S::Ok);
+    let info = info_of(h);
     Seen {
         hash,
-        ready,
-        count,
-        step,
+        ready: info.ready,
+        count: info.particles as usize,
+        step: info.step,
     }
 }
 
 /// The 1D meter's sample count (None in 2D).
 unsafe fn meter_samples(h: *mut shaketray_system) -> Option<u64> {
-    let mut n = 0;
-    match shaketray_meter_samples(h, &mut n) {
-        S::Ok => Some(n),
-        S::WrongDimension => None,
-        s => panic!("shaketray_meter_samples: {s:?}"),
-    }
+    let info = info_of(h);
+    (info.dimension == 1).then_some(info.meter_samples)
 }
 
 unsafe fn dimension_of(h: *mut shaketray_system) -> u32 {
-    let mut d = 0;
-    assert_eq!(shaketray_dimension(h, &mut d), S::Ok);
-    assert!(d == 1 || d == 2, "dimension {d}");
-    d
+    info_of(h).dimension
+}
+
+unsafe fn capacity_of(h: *mut shaketray_system) -> usize {
+    info_of(h).capacity as usize
 }
 
 unsafe fn params_of(h: *mut shaketray_system) -> shaketray_params {
-    let mut p = Out::<shaketray_params>::valid();
+    let mut p = Out::<shaketray_params>::valid_sized();
     assert_eq!(shaketray_get_params(h, p.ptr()), S::Ok);
     p.get()
 }
 
 unsafe fn default_params(dimension: u32) -> shaketray_params {
-    let mut p = Out::<shaketray_params>::valid();
+    let mut p = Out::<shaketray_params>::valid_sized();
     assert_eq!(shaketray_params_default(dimension, p.ptr()), S::Ok);
     p.get()
 }
@@ -705,12 +759,8 @@ impl Harness<'_> {
                 !m.is_empty(),
                 "{name} failed with {status:?} and no message"
             );
-            // Still usable: every reading answers.
-            let s = seen(h);
-            dimension_of(h);
-            let mut cap = 0;
-            assert_eq!(shaketray_capacity(h, &mut cap), S::Ok);
-            assert!(s.count <= cap);
+            // Still usable: every reading answers (`seen` checks the counts).
+            seen(h);
         }
     }
 
@@ -757,7 +807,18 @@ impl Harness<'_> {
             19 => p.overlap_limit = b.f64_near(p.overlap_limit),
             20 => p.placement_tolerance = b.f64_near(p.placement_tolerance),
             21 => p.placement_max_iterations = b.u32(),
-            22 => p.internal_cookie ^= 1 << (b.u8() % 32),
+            22 => {
+                // An older header's size, none, a newer one's, or one no version has.
+                let ours = size_of::<shaketray_params>() as u32;
+                p.size = match b.u8() % 6 {
+                    0 => ours,
+                    1 => 8 * (1 + b.u8() as u32 % (ours / 8)),
+                    2 => 0,
+                    3 => ours + 8,
+                    4 => 12,
+                    _ => b.u32(),
+                }
+            }
             23 => {
                 p.dimension = if b.bool() {
                     3 - p.dimension.clamp(1, 2)
@@ -787,7 +848,8 @@ impl Harness<'_> {
             2 => 0,
             _ => self.b.u32(),
         };
-        let mut out = Out::<shaketray_params>::new(&mut self.b);
+        let mut out = Out::<shaketray_params>::sized(&mut self.b);
+        let size = out.size();
         let s = shaketray_params_default(dim, out.ptr());
         self.judge_free(
             "shaketray_params_default",
@@ -795,9 +857,27 @@ impl Harness<'_> {
             PARAMS_DEFAULT,
             out.misaligned(),
         );
+        let known = size >= 8 && size % 8 == 0 && size as usize <= size_of::<shaketray_params>();
+        if s == S::UnknownStructSize {
+            assert!(!known, "size {size} refused");
+        }
         if s == S::Ok {
             assert!(dim == 1 || dim == 2);
-            if !out.ptr().is_null() && !out.misaligned() {
+            assert!(known, "size {size} taken");
+            // Only the struct's own bytes are written.
+            let words = size as usize / 8;
+            if out.kind == Kind::Valid {
+                assert_eq!(
+                    out.words[words..],
+                    out.initial[words..],
+                    "written past size {size}"
+                );
+            }
+            if !out.ptr().is_null()
+                && !out.misaligned()
+                && known
+                && size as usize == size_of::<shaketray_params>()
+            {
                 let p = out.get();
                 assert_eq!(p.dimension, dim);
                 assert_eq!(
@@ -813,7 +893,7 @@ impl Harness<'_> {
             }
         } else {
             assert!(out.untouched(), "shaketray_params_default wrote on failure");
-            if !out.ptr().is_null() && !out.misaligned() {
+            if !out.ptr().is_null() && !out.misaligned() && known {
                 assert!(dim != 1 && dim != 2);
             }
         }
@@ -985,140 +1065,159 @@ impl Harness<'_> {
         }
     }
 
+    /// `shaketray_new`, then (mostly) one of the `shaketray_set_*` calls on the new handle:
+    /// the one way to make a system with a state.
     unsafe fn create(&mut self) {
         let i = self.slot();
         let params = self.params_ptr();
         let mut out = Out::<*mut shaketray_system>::new(&mut self.b);
         let mis = params.misaligned() || out.misaligned();
         let dim = self.p.dimension as usize;
-        // What the state should be on success: particle count and step.
-        let p = self.p;
-        let pp = &p as *const shaketray_params;
-        let (name, s, want, twin): (&str, S, Option<(usize, u64)>, Option<Twin>) =
-            match self.b.u8() % 5 {
-                0 => {
-                    let cap = self.b.count(10_000);
-                    let s = shaketray_new(params.ptr(), cap, out.ptr());
-                    self.judge_free("shaketray_new", s, NEW, mis);
-                    ("shaketray_new", s, None, None)
+        // The capacity to ask for, the state to set, its statuses, whether its pointers
+        // may be misaligned, and the particle count and step it should give.
+        type Set = Box<dyn Fn(*mut shaketray_system) -> S>;
+        type Plan<'a> = (
+            &'a str,
+            usize,
+            Option<Set>,
+            &'a [S],
+            bool,
+            Option<(usize, u64)>,
+        );
+        let (name, cap, set, allowed, set_mis, want): Plan = match self.b.u8() % 5 {
+            0 => (
+                "shaketray_new",
+                self.b.count(10_000),
+                None,
+                NEW,
+                false,
+                None,
+            ),
+            1 => {
+                let (rl, rs) = (self.b.f64_near(0.05), self.b.f64_near(0.05));
+                let seed = self.b.u64();
+                let planned = Self::placed_counts(params.ptr(), rl, rs);
+                if planned.is_some_and(|n| n > MAX_PLACED) {
+                    return;
                 }
-                1 => {
-                    let (rl, rs) = (self.b.f64_near(0.05), self.b.f64_near(0.05));
-                    let seed = self.b.u64();
-                    let planned = Self::placed_counts(params.ptr(), rl, rs);
-                    if planned.is_some_and(|n| n > MAX_PLACED) {
-                        return;
-                    }
-                    let s = shaketray_new_area_fractions(params.ptr(), rl, rs, seed, out.ptr());
-                    let allowed = union(NEW, SET_AREA_FRACTIONS);
-                    self.judge_free("shaketray_new_area_fractions", s, &allowed, mis);
-                    if planned.is_none() {
-                        assert_ne!(s, S::Ok, "area fractions refused by the counts, taken here");
-                    }
-                    let twin: Twin =
-                        Box::new(move |t| shaketray_new_area_fractions(pp, rl, rs, seed, t));
+                let set: Set = Box::new(move |h| shaketray_set_area_fractions(h, rl, rs, seed));
+                let name = "shaketray_set_area_fractions";
+                let cap = planned.unwrap_or(0);
+                (
+                    name,
+                    cap,
+                    Some(set),
+                    SET_AREA_FRACTIONS,
+                    false,
+                    planned.map(|n| (n, 0)),
+                )
+            }
+            2 => {
+                let (nl, ns, seed) = (self.placed_count(), self.placed_count(), self.b.u64());
+                let set: Set = Box::new(move |h| shaketray_set_random(h, nl, ns, seed));
+                let n = nl.wrapping_add(ns);
+                let cap = nl.saturating_add(ns);
+                (
+                    "shaketray_set_random",
+                    cap,
+                    Some(set),
+                    SET_RANDOM,
+                    false,
+                    Some((n, 0)),
+                )
+            }
+            3 => {
+                let (nl, ns) = (self.placed_count(), self.placed_count());
+                let set: Set = Box::new(move |h| shaketray_set_block(h, nl, ns));
+                let (n, cap) = (nl.wrapping_add(ns), nl.saturating_add(ns));
+                (
+                    "shaketray_set_block",
+                    cap,
+                    Some(set),
+                    SET_BLOCK,
+                    false,
+                    Some((n, 0)),
+                )
+            }
+            _ => {
+                let n = match self.b.u8() % 8 {
+                    0 => SHAKETRAY_MAX_PARTICLES + 1,
+                    1 => 9000,
+                    _ => self.b.u8() as usize % 65,
+                };
+                let d = if dim == 1 { 1 } else { 2 };
+                let (sp, x, v, step) = if n <= 64 {
+                    self.explicit(n, d)
+                } else {
+                    // Too many for the arrays the program makes: NULL (never read).
                     (
-                        "shaketray_new_area_fractions",
-                        s,
-                        planned.map(|n| (n, 0)),
-                        Some(twin),
+                        InBuf::new(Kind::Null, &[]),
+                        InBuf::new(Kind::Null, &[]),
+                        InBuf::new(Kind::Null, &[]),
+                        0,
                     )
-                }
-                2 => {
-                    let (nl, ns, seed) = (self.placed_count(), self.placed_count(), self.b.u64());
-                    let s = shaketray_new_random(params.ptr(), nl, ns, seed, out.ptr());
-                    let allowed = union(NEW, SET_RANDOM);
-                    self.judge_free("shaketray_new_random", s, &allowed, mis);
-                    let twin: Twin = Box::new(move |t| shaketray_new_random(pp, nl, ns, seed, t));
-                    (
-                        "shaketray_new_random",
-                        s,
-                        Some((nl.wrapping_add(ns), 0)),
-                        Some(twin),
-                    )
-                }
-                3 => {
-                    let (nl, ns) = (self.placed_count(), self.placed_count());
-                    let s = shaketray_new_block(params.ptr(), nl, ns, out.ptr());
-                    let allowed = union(NEW, SET_BLOCK);
-                    self.judge_free("shaketray_new_block", s, &allowed, mis);
-                    let twin: Twin = Box::new(move |t| shaketray_new_block(pp, nl, ns, t));
-                    (
-                        "shaketray_new_block",
-                        s,
-                        Some((nl.wrapping_add(ns), 0)),
-                        Some(twin),
-                    )
-                }
-                _ => {
-                    let n = match self.b.u8() % 8 {
-                        0 => SHAKETRAY_MAX_PARTICLES + 1,
-                        1 => 9000,
-                        _ => self.b.u8() as usize % 65,
-                    };
-                    let d = if dim == 1 { 1 } else { 2 };
-                    let (sp, x, v, step) = if n <= 64 {
-                        self.explicit(n, d)
-                    } else {
-                        // Too many for the arrays the program makes: NULL (never read).
-                        (
-                            InBuf::new(Kind::Null, &[]),
-                            InBuf::new(Kind::Null, &[]),
-                            InBuf::new(Kind::Null, &[]),
-                            0,
-                        )
-                    };
-                    let s = shaketray_new_explicit(
-                        params.ptr(),
-                        n,
-                        sp.ptr(),
-                        x.ptr(),
-                        v.ptr(),
-                        step,
-                        out.ptr(),
-                    );
-                    let allowed = union(NEW, SET_EXPLICIT);
-                    let mis = mis || sp.misaligned() || x.misaligned() || v.misaligned();
-                    self.judge_free("shaketray_new_explicit", s, &allowed, mis);
-                    let twin: Twin = Box::new(move |t| {
-                        shaketray_new_explicit(pp, n, sp.ptr(), x.ptr(), v.ptr(), step, t)
-                    });
-                    ("shaketray_new_explicit", s, Some((n, step)), Some(twin))
-                }
-            };
-        let twin = if self.b.u8() % 4 == 0 { twin } else { None };
+                };
+                let set_mis = sp.misaligned() || x.misaligned() || v.misaligned();
+                let set: Set = Box::new(move |h| {
+                    shaketray_set_explicit(h, n, sp.ptr(), x.ptr(), v.ptr(), step)
+                });
+                let name = "shaketray_set_explicit";
+                (name, n, Some(set), SET_EXPLICIT, set_mis, Some((n, step)))
+            }
+        };
+        let twin = self.b.u8() % 4 == 0;
+        let s = shaketray_new(params.ptr(), cap, out.ptr());
+        self.judge_free("shaketray_new", s, NEW, mis);
         if out.ptr().is_null() || out.misaligned() {
-            assert_ne!(s, S::Ok, "{name} succeeded with no place for the handle");
+            assert_ne!(
+                s,
+                S::Ok,
+                "shaketray_new succeeded with no place for the handle"
+            );
             assert!(out.untouched());
             return;
         }
         let h = out.get();
         if s != S::Ok {
-            assert!(h.is_null(), "{name} failed but *out is not NULL");
+            assert!(h.is_null(), "shaketray_new failed but *out is not NULL");
             return;
         }
-        assert!(!h.is_null(), "{name} succeeded with a NULL handle");
+        assert!(!h.is_null(), "shaketray_new succeeded with a NULL handle");
         self.put(i, Slot::Owned(h));
-        assert_eq!(dimension_of(h) as usize, dim, "{name}: dimension");
-        let state = seen(h);
-        if let Some((n, step)) = want {
-            assert!(state.ready, "{name}: not ready");
-            assert_eq!(
-                (state.count, state.step),
-                (n, step),
-                "{name}: count and step"
-            );
-        } else {
-            assert!(
-                !state.ready && state.count == 0,
-                "{name}: a new system has a state"
-            );
+        assert_eq!(dimension_of(h) as usize, dim, "shaketray_new: dimension");
+        assert!(capacity_of(h) >= cap, "shaketray_new: capacity");
+        let empty = seen(h);
+        assert!(!empty.ready && empty.count == 0, "a new system has a state");
+        let Some(set) = set else { return };
+        let s = set(h);
+        self.judge(name, h, true, s, allowed, set_mis);
+        if want.is_none() {
+            assert_ne!(s, S::Ok, "area fractions refused by the counts, taken here");
         }
-        // Deterministic: a second system from the same call holds the same state.
-        if let Some(twin) = twin {
+        let state = seen(h);
+        if s != S::Ok {
+            // A fresh system: whatever failed, it still holds no state.
+            let none = !state.ready && state.count == 0;
+            assert!(
+                none,
+                "{name} failed on a new system and left a state: {state:?}"
+            );
+            return;
+        }
+        let (n, step) = want.expect("a state was asked for");
+        assert!(state.ready, "{name}: not ready");
+        assert_eq!(
+            (state.count, state.step),
+            (n, step),
+            "{name}: count and step"
+        );
+        // Deterministic: a second system made the same way holds the same state.
+        if twin {
             let mut t = null_mut();
+            let p = self.p;
+            assert_eq!(shaketray_new(&p, cap, &mut t), S::Ok, "shaketray_new again");
             assert_eq!(
-                twin(&mut t),
+                set(t),
                 S::Ok,
                 "{name}: the same call failed the second time"
             );
@@ -1180,9 +1279,7 @@ impl Harness<'_> {
         assert!(self.slots[i].live());
         let state = seen(h);
         assert!(!state.ready && state.count == 0);
-        let mut c = 0;
-        assert_eq!(shaketray_capacity(h, &mut c), S::Ok);
-        assert!(c >= cap);
+        assert!(capacity_of(h) >= cap);
     }
 
     unsafe fn free(&mut self) {
@@ -1202,8 +1299,8 @@ impl Harness<'_> {
             // The memory is ours again; the stale handle must answer BAD_HANDLE.
             _ => {
                 assert!(!self.slots[i].live());
-                let mut n = 0;
-                assert_eq!(shaketray_particle_count(h, &mut n), S::BadHandle);
+                let mut info = shaketray_info::default();
+                assert_eq!(shaketray_get_info(h, &mut info), S::BadHandle);
                 assert_eq!(
                     shaketray_last_error(h, null_mut(), 0, null_mut()),
                     S::BadHandle
@@ -1374,6 +1471,11 @@ impl Harness<'_> {
                     "stepping after a failure"
                 );
             }
+            // Refused before any step: the step count would pass u64::MAX.
+            S::InvalidArgument => {
+                assert!(before.ready && before.step.checked_add(steps).is_none());
+                assert_eq!(after, before, "a refused step changed the state");
+            }
             _ => unreachable!(),
         }
     }
@@ -1399,57 +1501,109 @@ impl Harness<'_> {
                 }
             }};
         }
-        match self.b.u8() % 10 {
-            0 => get!(shaketray_dimension, u32, GETTER, |d| assert!(
-                d == 1 || d == 2
-            )),
-            1 => get!(shaketray_capacity, usize, GETTER, |c| assert!(c >= 4096)),
-            2 => get!(shaketray_particle_count, usize, GETTER, |n| assert!(
-                n <= SHAKETRAY_MAX_PARTICLES
-            )),
-            // t = n dt (kernel/src/system.rs), for a system holding a state.
-            3 => get!(shaketray_step_count, u64, GETTER, |n| if seen(h).ready {
-                let mut t = 0.0;
-                assert_eq!(shaketray_time(h, &mut t), S::Ok);
-                assert_eq!(t, n as f64 * params_of(h).dt, "t != n dt");
+        macro_rules! get_struct {
+            ($f:ident, $t:ty, |$v:ident| $check:expr) => {{
+                let mut out = Out::<$t>::sized(&mut self.b);
+                let size = out.size();
+                let s = $f(h, out.ptr());
+                self.judge(stringify!($f), h, live, s, GET_STRUCT, out.misaligned());
+                let known = size >= 8 && size % 8 == 0 && size as usize <= size_of::<$t>();
+                if s == S::UnknownStructSize {
+                    assert!(!known, "{}: size {size} refused", stringify!($f));
+                }
+                if s == S::Ok {
+                    assert!(known, "{}: size {size} taken", stringify!($f));
+                    if out.kind == Kind::Valid {
+                        let words = size as usize / 8;
+                        assert_eq!(out.words[words..], out.initial[words..], "past size");
+                        assert_eq!(out.size(), size, "the size field was changed");
+                        if size as usize == size_of::<$t>() {
+                            let $v = out.get();
+                            $check;
+                        }
+                    }
+                } else {
+                    assert!(out.untouched(), "{} wrote on failure", stringify!($f));
+                }
+            }};
+        }
+        match self.b.u8() % 6 {
+            0 => get_struct!(shaketray_get_info, shaketray_info, |info| {
+                let s = seen(h);
+                assert_eq!(
+                    (info.ready, info.particles, info.step),
+                    (s.ready, s.count as u64, s.step)
+                );
+                assert!(info.capacity >= 4096 && info.particles <= info.capacity);
+                // t = n dt (kernel/src/system.rs), for a system holding a state.
+                if info.ready {
+                    assert_eq!(info.time, info.step as f64 * params_of(h).dt, "t != n dt");
+                }
+                assert!(info.time >= 0.0 && !info.time.is_nan());
+                assert_eq!(
+                    Some(info.meter_samples).filter(|_| info.dimension == 1),
+                    meter_samples(h)
+                );
             }),
-            4 => get!(shaketray_time, f64, GETTER, |t| assert!(
-                t >= 0.0 && !t.is_nan()
+            1 => get_struct!(shaketray_get_params, shaketray_params, |p| assert_eq!(
+                shaketray_params_validate(&p),
+                S::Ok,
+                "a system's params do not validate"
             )),
-            5 => get!(shaketray_is_ready, bool, GETTER, |r| assert_eq!(
-                r,
-                seen(h).ready
+            2 => get_struct!(shaketray_get_counters, shaketray_counters, |c| assert!(
+                c.neighbour_fallbacks <= c.neighbour_builds
+                    && c.placement_max_overlap >= 0.0
+                    && c.deepest_overlap.partial_cmp(&c.deepest_overlap_seen)
+                        != Some(core::cmp::Ordering::Greater),
+                "counters {c:?}"
             )),
-            6 => get!(
-                shaketray_get_params,
-                shaketray_params,
-                GETTER,
-                |p| assert_eq!(
-                    shaketray_params_validate(&p),
-                    S::Ok,
-                    "a system's params do not validate"
-                )
-            ),
-            7 => get!(
-                shaketray_get_counters,
-                shaketray_counters,
-                GETTER,
-                |c| assert!(
-                    c.neighbour_fallbacks <= c.neighbour_builds
-                        && c.placement_max_overlap >= 0.0
-                        && c.deepest_overlap.partial_cmp(&c.deepest_overlap_seen)
-                            != Some(core::cmp::Ordering::Greater),
-                    "counters {c:?}"
-                )
-            ),
-            8 => get!(shaketray_state_hash, u64, GETTER, |v| assert_eq!(
+            3 => get_struct!(shaketray_get_profile, shaketray_profile, |t| {
+                let phases = t.neighbour_seconds + t.force_seconds + t.integration_seconds;
+                let all = [
+                    phases,
+                    t.meter_seconds,
+                    t.order_parameter_seconds,
+                    t.placement_seconds,
+                ];
+                assert!(all.iter().all(|x| *x >= 0.0), "profile {t:?}");
+                assert!(
+                    phases <= t.step_seconds * (1.0 + 1e-9) + 1e-9,
+                    "profile {t:?}"
+                );
+                assert!(t.steps <= seen(h).step, "profile {t:?}");
+            }),
+            4 => get!(shaketray_state_hash, u64, GETTER, |v| assert_eq!(
                 v,
                 seen(h).hash
             )),
-            _ => get!(shaketray_meter_samples, u64, METER_SAMPLES, |n| assert_eq!(
-                Some(n),
-                meter_samples(h)
-            )),
+            _ => {
+                // Every read on a handle of any kind, one after another (a failing step
+                // just before included): each answers with a documented status.
+                let mut info = shaketray_info::default();
+                let s = shaketray_get_info(h, &mut info);
+                self.judge("shaketray_get_info", h, live, s, GET_STRUCT, false);
+                let mut v = 0.0;
+                for (name, s, allowed) in [
+                    (
+                        "shaketray_order_parameter",
+                        shaketray_order_parameter(h, 40, &mut v),
+                        ORDER_PARAMETER,
+                    ),
+                    (
+                        "shaketray_large_spacing",
+                        shaketray_large_spacing(h, &mut v),
+                        LARGE_SPACING,
+                    ),
+                    (
+                        "shaketray_mean_large_spacing",
+                        shaketray_mean_large_spacing(h, &mut v),
+                        METER,
+                    ),
+                    ("shaketray_msd", shaketray_msd(h, &mut v), METER),
+                ] {
+                    self.judge(name, h, live, s, allowed, false);
+                }
+            }
         }
     }
 
@@ -1640,15 +1794,13 @@ impl Harness<'_> {
         };
         let name = static_str(shaketray_status_name(code), "a status name");
         let text = static_str(shaketray_status_message(code), "a status message");
-        if (0..=16).contains(&code) {
+        if (0..=17).contains(&code) {
             assert!(name.starts_with("SHAKETRAY_STATUS_") && name != "SHAKETRAY_STATUS_UNKNOWN");
         } else {
             assert_eq!(name, "SHAKETRAY_STATUS_UNKNOWN");
             assert_eq!(text, "unknown status code");
         }
         static_str(shaketray_version(), "the version");
-        assert_eq!(shaketray_params_size(), size_of::<shaketray_params>());
-        assert_eq!(shaketray_counters_size(), size_of::<shaketray_counters>());
     }
 
     // -- snapshots ----------------------------------------------------------------------
@@ -1690,8 +1842,7 @@ impl Harness<'_> {
         }
         assert!(before.ready, "a snapshot of a system without a state");
         let bytes = buf.get(needed_now);
-        let mut cap = 0;
-        assert_eq!(shaketray_capacity(h, &mut cap), S::Ok);
+        let cap = capacity_of(h);
         // The round trip: a fresh system of the same tier continues from the same state.
         let d = dimension_of(h);
         let fresh_params = default_params(d);
@@ -1855,7 +2006,7 @@ impl Harness<'_> {
                         );
                     }
                 }
-                let mut p = Out::<shaketray_params>::valid();
+                let mut p = Out::<shaketray_params>::valid_sized();
                 assert_eq!(shaketray_get_params(h, p.ptr()), S::Ok);
                 assert_eq!(
                     shaketray_params_validate(&p.get()),

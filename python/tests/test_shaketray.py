@@ -3,6 +3,7 @@
 Run: python3 -m pytest -q python/tests   (after cargo build --release -p shaketray-ffi)
 """
 
+import ctypes
 import os
 import subprocess
 import sys
@@ -32,7 +33,7 @@ def golden(key):
 
 
 def test_default_case_after_1000_steps_matches_the_golden_hash():
-    sim = Simulation(area_fractions=(0.30, 0.25), seed=1)
+    sim = Simulation().set_area_fractions(0.30, 0.25, seed=1)
     assert len(sim) == 611 + 2037
     assert sim.state_hash == int(golden("paper_2d.placed.hash"), 16)
     sim.step(1000)
@@ -44,7 +45,7 @@ def test_default_case_after_1000_steps_matches_the_golden_hash():
 
 
 def test_arrays_are_numpy_copies_of_the_right_shape():
-    sim = Simulation(area_fractions=(0.05, 0.05), seed=3)
+    sim = Simulation().set_area_fractions(0.05, 0.05, seed=3)
     sim.step(20)
     n = len(sim)
     x, v, s = sim.positions, sim.velocities, sim.species
@@ -62,24 +63,28 @@ def test_errors_are_exceptions_with_the_librarys_message():
     p = default_params(2)
     p.species[shaketray.SMALL].mass = -2.0
     with pytest.raises(ShaketrayError) as e:
-        Simulation(p, area_fractions=(0.30, 0.25))
+        Simulation(p, 3000)
     assert e.value.status == STATUS["INVALID_PARAMS"]
     assert e.value.status_name == "SHAKETRAY_STATUS_INVALID_PARAMS"
-    assert e.value.detail == "mass m_S = -2 must be positive"
+    assert e.value.detail == "mass m_S = -2 must be positive (> 0)"
     assert "mass m_S = -2 must be positive" in str(e.value)
 
     with pytest.raises(ShaketrayError, match="dimension = 5"):
         default_params(5)
     with pytest.raises(ShaketrayError) as e:
-        Simulation(area_fractions=(0.6, 0.5))
+        Simulation().set_area_fractions(0.6, 0.5)
     assert e.value.status == STATUS["INVALID_ARGUMENT"]
+    assert e.value.detail.startswith("rho_L + rho_S = 0.6 + 0.5 = 1.1")
     with pytest.raises(ShaketrayError) as e:
-        Simulation(counts=(300_000, 0))
+        Simulation(capacity=300_000)
+    assert e.value.status == STATUS["CAPACITY_EXCEEDED"]
+    with pytest.raises(ShaketrayError) as e:
+        Simulation().set_random(300_000, 0)
     assert e.value.status == STATUS["CAPACITY_EXCEEDED"]
     with pytest.raises(TypeError):
         default_params(2, no_such_field=1)
 
-    sim = Simulation(area_fractions=(0.05, 0.05), seed=2)
+    sim = Simulation().set_area_fractions(0.05, 0.05, seed=2)
     with pytest.raises(ShaketrayError) as e:
         sim.mean_large_spacing()
     assert e.value.status == STATUS["WRONG_DIMENSION"]
@@ -96,13 +101,13 @@ def test_errors_are_exceptions_with_the_librarys_message():
 
 
 def test_snapshots_round_trip_and_damage_is_refused():
-    straight = Simulation(area_fractions=(0.05, 0.05), seed=5)
-    split = Simulation(area_fractions=(0.05, 0.05), seed=5)
+    straight = Simulation().set_area_fractions(0.05, 0.05, seed=5)
+    split = Simulation().set_area_fractions(0.05, 0.05, seed=5)
     split.step(100)
     snap = split.snapshot()
     assert len(snap) == 176 + 49 * len(split)
 
-    other = Simulation(area_fractions=(0.05, 0.05), seed=6)
+    other = Simulation().set_area_fractions(0.05, 0.05, seed=6)
     before = other.state_hash
     damaged = bytearray(snap)
     damaged[300] ^= 0x01
@@ -114,7 +119,7 @@ def test_snapshots_round_trip_and_damage_is_refused():
         other.restore(snap[:-10])
     assert e.value.status == STATUS["SNAPSHOT_TRUNCATED"]
     with pytest.raises(ShaketrayError) as e:
-        Simulation(block=(8, 16), dimension=1).restore(snap)
+        Simulation(dimension=1).set_block(8, 16).restore(snap)
     assert e.value.status == STATUS["SNAPSHOT_INCOMPATIBLE"]
     assert other.state_hash == before
 
@@ -129,7 +134,7 @@ def test_snapshots_round_trip_and_damage_is_refused():
 
 def test_the_1d_meter():
     p = default_params(1, meter_start=0.002, meter_end=0.005)
-    sim = Simulation(p, block=(8, 16))
+    sim = Simulation(p).set_block(8, 16)
     assert sim.dimension == 1
     assert sim.large_spacing() == pytest.approx(1.0)
     with pytest.raises(ShaketrayError) as e:
@@ -147,9 +152,9 @@ def test_the_1d_meter():
 
 def test_a_1d_run_stopped_inside_the_window_continues_with_its_meter():
     p = default_params(1, meter_start=0.002, meter_end=0.005)  # steps 20..=50
-    whole = Simulation(p, block=(8, 16))
+    whole = Simulation(p).set_block(8, 16)
     whole.step(100)
-    part = Simulation(p, block=(8, 16))
+    part = Simulation(p).set_block(8, 16)
     part.step(35)
     snap, meter = part.snapshot(), part.meter_state()
     part.step(1)
@@ -174,7 +179,7 @@ def test_explicit_states():
     species = [0, 1, 1]
     pos = [[1.0, 1.0], [5.0, 5.0], [-3.0, 41.5]]
     vel = [[0.5, 0.0], [0.0, -0.5], [1.0, 1.0]]
-    sim = Simulation(species=species, positions=pos, velocities=vel, step=42)
+    sim = Simulation().set_state(species, pos, vel, step=42)
     assert sim.step_count == 42
     assert np.allclose(sim.positions, [[1.0, 1.0], [5.0, 5.0], [37.0, 1.5]])
     assert (sim.velocities == np.array(vel)).all()
@@ -188,7 +193,7 @@ def test_explicit_states():
 
 def test_distinct_simulations_step_on_different_threads_at_once():
     def run(seed):
-        sim = Simulation(area_fractions=(0.05, 0.05), seed=seed)
+        sim = Simulation().set_area_fractions(0.05, 0.05, seed=seed)
         sim.step(100)
         return sim.state_hash
 
@@ -209,12 +214,23 @@ def test_distinct_simulations_step_on_different_threads_at_once():
 def test_params_and_counters():
     p = default_params(2)
     assert (p.box_size, p.dt, p.species[0].diameter, p.restitution[0][1]) == (40.0, 1e-4, 1.0, 0.5)
-    sim = Simulation(p, area_fractions=(0.05, 0.05))
+    assert shaketray.counts_for_area_fractions(0.30, 0.25) == (611, 2037)
+    sim = Simulation(p).set_area_fractions(0.05, 0.05)
     sim.step(10)
     got = sim.params
     assert got.box_size == 40.0 and got.meter_end == 200.0
+    assert got.size == ctypes.sizeof(shaketray.Params)
     c = sim.counters
     assert c["neighbour_builds"] >= 1 and c["placement_iterations"] >= 0
+    info = sim.info
+    assert (info["dimension"], info["ready"], info["step"]) == (2, True, 10)
+    assert info["large"] + info["small"] == info["particles"] == len(sim) == 102 + 407
+    assert info["capacity"] == 8192 and info["meter_samples"] == 0
+    sim.order_parameter(40)
+    t = sim.profile
+    assert (t["steps"], t["order_parameter_calls"]) == (10, 1)
+    phases = t["neighbour_seconds"] + t["force_seconds"] + t["integration_seconds"]
+    assert 0.0 < phases <= t["step_seconds"] and t["placement_seconds"] > 0.0
     assert "Simulation 2D" in repr(sim)
     assert shaketray.version()
 
@@ -233,3 +249,30 @@ def test_the_library_is_found_by_the_environment_variable():
     )
     assert out.returncode != 0
     assert "SHAKETRAY_LIB" in out.stderr
+
+
+def test_an_older_smaller_params_struct_gets_the_defaults_for_the_rest():
+    # As a program built against an older header: its struct ends before the placement
+    # fields, and says so in its size; the library reads only those bytes.
+    class OldParams(ctypes.Structure):
+        _fields_ = [f for f in shaketray.Params._fields_ if not f[0].startswith("placement")]
+
+    old = OldParams(size=ctypes.sizeof(OldParams))
+    assert ctypes.sizeof(OldParams) + 16 == ctypes.sizeof(shaketray.Params)
+    lib = shaketray._lib
+    as_params = ctypes.cast(ctypes.pointer(old), ctypes.POINTER(shaketray.Params))
+    assert lib.shaketray_params_default(2, as_params) == 0
+    assert (old.size, old.box_size) == (ctypes.sizeof(OldParams), 40.0)
+    old.box_size = 30.0
+    handle = ctypes.c_void_p()
+    assert lib.shaketray_new(as_params, 100, ctypes.byref(handle)) == 0
+    now = shaketray.Params()
+    assert lib.shaketray_get_params(handle, ctypes.byref(now)) == 0
+    assert (now.box_size, now.placement_tolerance, now.placement_max_iterations) == (30.0, 0.01, 100000)
+    lib.shaketray_free(handle)
+    # A larger, newer struct is refused.
+    p = default_params(2)
+    p.size += 8
+    with pytest.raises(ShaketrayError) as e:
+        Simulation(p)
+    assert e.value.status == STATUS["UNKNOWN_STRUCT_SIZE"]

@@ -41,14 +41,18 @@ static uint64_t steps_of(const char *arg) {
 }
 
 static shaketray_system *initial(const char *dim) {
-    shaketray_params p;
+    shaketray_params p = {.size = sizeof p};
     shaketray_system *sys = NULL;
+    size_t nl = 0, ns = 0;
     if (strcmp(dim, "2d") == 0) {
         check(shaketray_params_default(2, &p), NULL, "params");
-        check(shaketray_new_area_fractions(&p, 0.30, 0.25, 1, &sys), NULL, "new_area_fractions");
+        check(shaketray_counts_for_area_fractions(&p, 0.30, 0.25, &nl, &ns), NULL, "counts");
+        check(shaketray_new(&p, nl + ns, &sys), NULL, "new");
+        check(shaketray_set_area_fractions(sys, 0.30, 0.25, 1), sys, "set_area_fractions");
     } else if (strcmp(dim, "1d") == 0) {
         check(shaketray_params_default(1, &p), NULL, "params");
-        check(shaketray_new_block(&p, 8, 16, &sys), NULL, "new_block");
+        check(shaketray_new(&p, 8 + 16, &sys), NULL, "new");
+        check(shaketray_set_block(sys, 8, 16), sys, "set_block");
     } else {
         die("give 2d or 1d, not", dim);
     }
@@ -117,7 +121,7 @@ int main(int argc, char **argv) {
     } else if (argc == 4 && strcmp(argv[1], "resume") == 0) {
         size_t size = 0;
         uint8_t *bytes = read_file(argv[2], &size);
-        shaketray_params p;
+        shaketray_params p = {.size = sizeof p};
         shaketray_system *sys = NULL;
         uint64_t dim, count;
         if (size < 32) {

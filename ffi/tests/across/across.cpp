@@ -30,10 +30,16 @@ std::uint64_t steps_of(const std::string &arg) {
 
 shaketray::System initial(const std::string &dim) {
     if (dim == "2d") {
-        return shaketray::System::area_fractions(shaketray::default_params(2), 0.30, 0.25, 1);
+        shaketray_params p = shaketray::default_params(2);
+        std::pair<std::size_t, std::size_t> n = shaketray::counts_for_area_fractions(p, 0.30, 0.25);
+        shaketray::System sys(p, n.first + n.second);
+        sys.set_area_fractions(0.30, 0.25, 1);
+        return sys;
     }
     if (dim == "1d") {
-        return shaketray::System::block(shaketray::default_params(1), 8, 16);
+        shaketray::System sys(shaketray::default_params(1), 8 + 16);
+        sys.set_block(8, 16);
+        return sys;
     }
     throw std::runtime_error("give 2d or 1d, not " + dim);
 }
@@ -86,9 +92,8 @@ int main(int argc, char **argv) {
             if (dim != 1 && dim != 2) {
                 throw std::runtime_error(std::string(argv[2]) + ": not a 1D or 2D snapshot");
             }
-            shaketray::System sys =
-                shaketray::System::empty(shaketray::default_params(static_cast<std::uint32_t>(dim)),
-                                         static_cast<std::size_t>(header_le(bytes, 24, 8)));
+            shaketray::System sys(shaketray::default_params(static_cast<std::uint32_t>(dim)),
+                                  static_cast<std::size_t>(header_le(bytes, 24, 8)));
             sys.restore(bytes);
             finish(sys, steps_of(argv[3]), nullptr);
         } else {

@@ -19,9 +19,9 @@ from shaketray import ShaketrayError, Simulation, default_params  # noqa: E402
 
 def initial(dim):
     if dim == "2d":
-        return Simulation(area_fractions=(0.30, 0.25), seed=1)
+        return Simulation().set_area_fractions(0.30, 0.25, seed=1)
     if dim == "1d":
-        return Simulation(default_params(1), block=(8, 16))
+        return Simulation(default_params(1)).set_block(8, 16)
     raise SystemExit(f"across (Python): give 2d or 1d, not {dim!r}")
 
 
