@@ -8,9 +8,14 @@
 // wasm32 types: size_t, uint32_t, int32_t and pointers are JS numbers; uint64_t is a
 // BigInt; double is a number.
 
+// Every struct starts with its size (include/shaketray.h, "Structs"): this wrapper passes
+// the sizes of the structs it was written for, and the library reads and writes only those
+// bytes (a newer library fills just these fields; an older one refuses a size it does not
+// know with SHAKETRAY_STATUS_UNKNOWN_STRUCT_SIZE).
+//
 // The fields of shaketray_params this page sets, as (type, byte offset) on wasm32. The
-// library's own size is checked at load and the defaults are read back through these
-// offsets (a layout that moved fails there, loudly).
+// defaults are read back through these offsets at load (a layout that moved fails there,
+// loudly).
 const PARAMS_FIELDS = {
   dimension: ["u32", 4],
   box_size: ["f64", 8],
@@ -26,6 +31,21 @@ const PARAMS_FIELDS = {
   tray_friction_small: ["f64", 88],
 };
 const PARAMS_SIZE = 176;
+
+// shaketray_info and shaketray_profile on wasm32: their sizes and the fields read here.
+const INFO_SIZE = 72;
+const INFO_FIELDS = {
+  dimension: ["u32", 4], ready: ["bool", 8], capacity: ["u64", 16], particles: ["u64", 24],
+  large: ["u64", 32], small: ["u64", 40], step: ["u64", 48], time: ["f64", 56],
+  meter_samples: ["u64", 64],
+};
+const PROFILE_SIZE = 80;
+const PROFILE_FIELDS = {
+  steps: ["u64", 8], step_seconds: ["f64", 16], neighbour_seconds: ["f64", 24],
+  force_seconds: ["f64", 32], integration_seconds: ["f64", 40], meter_seconds: ["f64", 48],
+  order_parameter_calls: ["u64", 56], order_parameter_seconds: ["f64", 64],
+  placement_seconds: ["f64", 72],
+};
 
 // The defaults of shaketray_params_default(2, ...) (Table 1) that the check reads back.
 const TABLE_1 = {
@@ -77,10 +97,6 @@ export class Library {
     this.scratchBytes = 0;
     this.scratch(4096);
     this.trapped = null;
-    const size = this.fn.shaketray_params_size();
-    if (size !== PARAMS_SIZE) {
-      throw new Error(`shaketray_params is ${size} bytes in this library, ${PARAMS_SIZE} in web/shaketray.js: update PARAMS_FIELDS`);
-    }
     const p = this.defaultParams(2);
     for (const [field, value] of Object.entries(TABLE_1)) {
       if (p[field] !== value) {
@@ -138,10 +154,28 @@ export class Library {
 
   /** shaketray_params_default(dimension) as a Params object. */
   defaultParams(dimension) {
-    const size = this.fn.shaketray_params_size();
-    const ptr = this.scratch(size);
+    const ptr = this.scratch(PARAMS_SIZE);
+    new Uint8Array(this.memory.buffer, ptr, PARAMS_SIZE).fill(0);
+    this.view().setUint32(ptr, PARAMS_SIZE, true);
     this.check(this.call("shaketray_params_default", dimension, ptr));
-    return new Params(new Uint8Array(this.memory.buffer, ptr, size).slice());
+    return new Params(new Uint8Array(this.memory.buffer, ptr, PARAMS_SIZE).slice());
+  }
+
+  /** Read a sized struct: zero `size` bytes, set the size field, call, decode `fields`. */
+  readStruct(name, sys, size, fields) {
+    const ptr = this.scratch(size);
+    new Uint8Array(this.memory.buffer, ptr, size).fill(0);
+    this.view().setUint32(ptr, size, true);
+    this.check(this.call(name, sys, ptr), sys);
+    const v = this.view();
+    const out = {};
+    for (const [field, [type, offset]] of Object.entries(fields)) {
+      out[field] = type === "f64" ? v.getFloat64(ptr + offset, true)
+        : type === "u64" ? v.getBigUint64(ptr + offset, true)
+        : type === "bool" ? v.getUint8(ptr + offset) !== 0
+        : v.getUint32(ptr + offset, true);
+    }
+    return out;
   }
 
   /** Particle counts {large, small} of area fractions in 2D. */
@@ -203,9 +237,19 @@ export class System {
   setBlock(nLarge, nSmall) { this.run("shaketray_set_block", nLarge, nSmall); }
   step(steps) { this.run("shaketray_step", BigInt(steps)); }
 
-  time() { return this.read("shaketray_time", "f64"); }
-  stepCount() { return this.read("shaketray_step_count", "u64"); }
-  particleCount() { return this.read("shaketray_particle_count", "size"); }
+  /** shaketray_get_info: dimension, ready, capacity, particles, large, small, step, time, meter_samples (u64 as BigInt). */
+  info() {
+    if (!this.handle) throw new Error("the system was freed");
+    return this.lib.readStruct("shaketray_get_info", this.handle, INFO_SIZE, INFO_FIELDS);
+  }
+  /** shaketray_get_profile: seconds per phase since the state was set (all 0 on wasm32, which has no clock; the counts are kept). */
+  profile() {
+    if (!this.handle) throw new Error("the system was freed");
+    return this.lib.readStruct("shaketray_get_profile", this.handle, PROFILE_SIZE, PROFILE_FIELDS);
+  }
+  time() { return this.info().time; }
+  stepCount() { return this.info().step; }
+  particleCount() { return Number(this.info().particles); }
   orderParameter(m) { return this.read("shaketray_order_parameter", "f64", m); }
   largeSpacing() { return this.read("shaketray_large_spacing", "f64"); }
   stateHash() { return this.read("shaketray_state_hash", "u64"); }

@@ -49,6 +49,15 @@ if (phi !== Number(golden["paper_2d.steps_10000.phi_m40"])) {
   console.log(`FAIL Phi = ${phi} differs from the golden decimal`);
   failures++;
 }
+// The sized structs through the wrapper: info and the profile (no clock on wasm32: the
+// counts are kept, every time is 0).
+const info = tray.info();
+const profile = tray.profile();
+const fine = info.step === 10000n && info.ready && info.dimension === 2 &&
+  info.particles === BigInt(counts.large + counts.small) && info.large === BigInt(counts.large) &&
+  profile.steps === 10000n && profile.order_parameter_calls === 1n && profile.step_seconds === 0;
+console.log(`${fine ? "ok  " : "FAIL"} info and profile: step ${info.step}, ${info.particles} particles, profile ${profile.steps} steps, ${profile.step_seconds} s`);
+if (!fine) failures++;
 tray.free();
 
 // 1D: the unmixed block, N_L = 8, N_S = 16 on W = 20.
