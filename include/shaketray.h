@@ -2,6 +2,13 @@
  * shaketray: binary granular mixtures on a horizontally oscillating tray (Fujii, Awazu and
  * Nishimori), as a C library: libshaketray.so / libshaketray.a.
  *
+ * In short: create with shaketray_new (or shaketray_init_in), then give the system a state
+ * with a shaketray_set_* call (or shaketray_snapshot_restore); every struct starts with a
+ * uint32_t size that the caller sets to sizeof the struct, for output too
+ * (shaketray_info info = {.size = sizeof info};); reads take a const handle, and those
+ * that cannot fail come together in shaketray_get_info (shaketray_get_params, _counters
+ * and _profile fill their own structs). The sections below say each in full.
+ *
  * Conventions
  * -----------
  * Names: every function, type and constant starts with shaketray_ / SHAKETRAY_.
