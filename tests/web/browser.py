@@ -142,12 +142,12 @@ return n;
 """
 
 
-def library_message(rho_large, rho_small):
+def library_message(site, rho_large, rho_small):
     """The message the wasm library itself gives (through node), to compare with the page's."""
     script = (
         "import { readFileSync } from 'node:fs';"
         f"import {{ load }} from '{ROOT}/web/shaketray.js';"
-        f"const lib = await load(readFileSync('{ROOT}/target/web/shaketray.wasm'));"
+        f"const lib = await load(readFileSync('{site}/shaketray.wasm'));"
         "const sys = lib.create(lib.defaultParams(2), 8192);"
         f"try {{ sys.setAreaFractions({rho_large}, {rho_small}, 1); }} catch (e) {{ console.log(e.message); }}"
     )
@@ -155,7 +155,7 @@ def library_message(rho_large, rho_small):
     return out.stdout.strip()
 
 
-def test(page, url, shots):
+def test(page, url, shots, site):
     g = golden()
     d = page.d
 
@@ -178,7 +178,7 @@ def test(page, url, shots):
     page.click("#reset")
     page.wait("the refusal message", lambda: d.find_element(By.ID, "error").is_displayed())
     shown = page.text("error")
-    expected = library_message(0.6, 0.6)
+    expected = library_message(site, 0.6, 0.6)
     check(shown == expected and "1.2" in shown, f"rho_L + rho_S = 1.2 shows the library's message: {shown!r}")
     check(page.text("particles") == "662 (153 L + 509 S)", "the refused values leave the previous state")
 
@@ -262,7 +262,7 @@ def main():
             elif a.showcase:
                 showcase(page, url, a.showcase, Path(a.screenshot))
             else:
-                test(page, url, Path(a.screenshot))
+                test(page, url, Path(a.screenshot), Path(a.site).resolve())
         finally:
             driver.quit()
             server.shutdown()
