@@ -4,6 +4,7 @@
 #
 #     bash scripts/paper-sweeps.sh            # into docs/data/, resumable
 #     SHAKETRAY=path/to/shaketray JOBS=2 OUT_ROOT=/scratch bash scripts/paper-sweeps.sh
+#     OUT_ROOT=/scratch bash scripts/paper-sweeps.sh publish   # copy finished points here
 #
 # Hours of CPU time (docs/reproduction.md gives the measured wall time per figure). Every
 # finished point is kept in <folder>/points/ the moment it ends and skipped on a rerun, so
@@ -18,6 +19,23 @@ JOBS=${JOBS:-$(nproc)}
 if [[ -z ${SHAKETRAY:-} ]]; then
     cargo build --release -p shaketray-cli
     SHAKETRAY=target/release/shaketray
+fi
+
+# `publish`: copy the finished points of sweeps run elsewhere (OUT_ROOT) into docs/data/
+# (sweep.json, points/, results.csv; no timing or checkpoint files) and redraw the maps
+# in docs/img/.
+if [[ ${1:-} == publish ]]; then
+    for name in fig2-w40-t200 fig3-w40-t200 replicates-w40-t200; do
+        [[ -f $OUT_ROOT/$name/sweep.json ]] || continue
+        rm -rf "docs/data/$name"
+        "$SHAKETRAY" merge --out "docs/data/$name" "$OUT_ROOT/$name"
+        rm -rf "docs/data/$name/timing" "docs/data/$name/checkpoints"
+    done
+    for name in fig2-w40-t200 fig3-w40-t200; do
+        [[ -d docs/data/$name ]] || continue
+        "$SHAKETRAY" plot map "docs/data/$name" --format png --out "docs/img/$name"
+    done
+    exit 0
 fi
 
 shard() { # K, NAME, then sweep arguments
