@@ -45,6 +45,7 @@ worker.onmessage = (event) => {
   }
   if (m.type === "error") {
     showError(`${m.name}: ${m.message}`);
+    if (!running) $("rate").textContent = "paused";
     return;
   }
   if (m.type !== "frame") return;
@@ -117,6 +118,9 @@ function reset() {
     return;
   }
   pause();
+  // The random placement takes up to about a second for the densest states.
+  $("rate").textContent = "placing the particles…";
+  $("rate-detail").textContent = "";
   worker.postMessage({ type: "setup", config: { ...config, seed: BigInt(config.seed) } });
 }
 
@@ -192,9 +196,9 @@ function showReadout(m) {
   $("hash").textContent = m.hash;
   // Shortest decimal that reads back to the same double: what the golden file compares.
   $("phi-value").textContent = String(m.phi);
-  // Steps per second over the last second of frames.
+  // Steps per second over the last two seconds of frames.
   const now = performance.now();
-  rate = rate.filter(([t]) => now - t < 1000);
+  rate = rate.filter(([t]) => now - t < 2000);
   if (running && rate.length > 1) {
     const span = (now - rate[0][0]) / 1000;
     const steps = rate.slice(1).reduce((a, [, n]) => a + n, 0);

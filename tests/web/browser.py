@@ -99,6 +99,9 @@ class Page:
         field.clear()
         field.send_keys(str(value))
 
+    def form(self, name):
+        return self.d.find_element(By.NAME, name).get_attribute("value")
+
     def click(self, css):
         self.d.find_element(By.CSS_SELECTOR, css).click()
 
@@ -209,6 +212,14 @@ def test(page, url, shots, site):
     d.save_screenshot(str(shots))
     print(f"screenshot: {shots}")
     print(f"the page printed hash {hash_10000} and Phi = {phi} after 10,000 steps")
+
+    # A Fig. 1 preset on the same tray: (b), (0.30, 0.55) at W = 40.
+    page.click('[data-fig1="b"]')
+    page.wait(
+        "the Fig. 1 (b) state, 5093 particles at step 0",
+        lambda: page.text("particles") == "5093 (611 L + 4482 S)" and page.body("step") == "0",
+    )
+    check(page.form("box_size") == "40", "Fig. 1 (b) places its 5093 particles on the same W = 40 tray")
 
 
 def measure(page, url, seconds):
