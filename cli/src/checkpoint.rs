@@ -17,6 +17,10 @@
 //! | ... | d | where the neighbour list was built: D u64 per particle (`System::neighbour_reference`) |
 //! | end - 8 | 8 | FNV-1a 64 of every byte before it (u64) |
 //!
+//! The file is a frame of the kernel's (`shaketray_kernel::snapshot`: magic, version,
+//! body, checksum), written with its `Writer` and read with its `open_frame`,
+//! `check_seal` and `Reader`, as the kernel snapshot and the meter state inside it are.
+//!
 //! Version 1 is the same without the neighbour reference; it is still read (a run continued
 //! from it rebuilds its neighbour list where the particles stand, so its neighbour-list
 //! work counters differ from those of a run never stopped; nothing else does).
@@ -33,8 +37,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use shaketray_kernel::hash::Fnv1a;
-use shaketray_kernel::PlacementReport;
+use shaketray_kernel::snapshot::{check_seal, open_frame, Writer};
+use shaketray_kernel::{PlacementReport, SnapshotError};
 
 use crate::files::{remove_if_present, temporary_prefix, write_atomic};
 use crate::run::SnapshotEntry;
@@ -47,6 +51,8 @@ const MAGIC: &[u8; 8] = b"SHKCHECK";
 const VERSION: u32 = 2;
 /// The format without the neighbour reference, still read.
 const VERSION_1: u32 = 1;
+/// The frame's head: the magic and the version.
+const HEAD: usize = 12;
 
 /// A run's checkpoint: where the loop stands and what the run folder holds.
 #[derive(Clone, Debug, PartialEq)]
@@ -189,59 +195,51 @@ pub fn encode(c: &Checkpoint, dt: f64) -> Vec<u8> {
         wall_time_s: s.wall_time_s,
     };
     let meta = serde_json::to_vec(&meta).expect("serialisable");
-    let mut out =
-        Vec::with_capacity(52 + meta.len() + s.system.len() + s.meter.len() + s.neighbours.len());
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&VERSION.to_le_bytes());
-    for section in [&meta[..], &s.system[..], &s.meter[..], &s.neighbours[..]] {
-        out.extend_from_slice(&(section.len() as u64).to_le_bytes());
-        out.extend_from_slice(section);
+    let sections = [&meta[..], &s.system[..], &s.meter[..], &s.neighbours[..]];
+    let size = HEAD + sections.iter().map(|b| 8 + b.len()).sum::<usize>() + 8;
+    let mut out = vec![0; size];
+    let mut w = Writer::new(&mut out);
+    w.begin(MAGIC, VERSION);
+    for section in sections {
+        w.put_u64(section.len() as u64);
+        w.put(section);
     }
-    let mut h = Fnv1a::new();
-    h.bytes(&out);
-    out.extend_from_slice(&h.finish().to_le_bytes());
+    w.seal();
+    debug_assert_eq!(w.position(), size);
     out
 }
 
 /// Read the file's bytes back; the error says what is wrong with them.
 pub fn decode(buf: &[u8]) -> Result<Checkpoint, String> {
-    if buf.len() < 8 {
-        return Err("truncated".into());
-    }
-    if &buf[..8] != MAGIC {
-        return Err("not a shaketray checkpoint (bad magic)".into());
-    }
-    if buf.len() < 12 + 3 * 8 + 8 {
-        return Err("truncated".into());
-    }
-    let version = u32::from_le_bytes(buf[8..12].try_into().expect("4 bytes"));
-    if version != VERSION && version != VERSION_1 {
-        return Err(format!(
-            "checkpoint format version {version}, this build reads versions {VERSION_1} and \
+    let why = |e: SnapshotError| match e {
+        SnapshotError::Truncated => "truncated".to_string(),
+        SnapshotError::BadMagic => "not a shaketray checkpoint (bad magic)".into(),
+        SnapshotError::Version { found, .. } => format!(
+            "checkpoint format version {found}, this build reads versions {VERSION_1} and \
              {VERSION}"
-        ));
-    }
-    let body = &buf[..buf.len() - 8];
-    let stored = u64::from_le_bytes(buf[buf.len() - 8..].try_into().expect("8 bytes"));
-    let mut h = Fnv1a::new();
-    h.bytes(body);
-    if h.finish() != stored {
-        return Err("checksum mismatch (truncated or corrupted)".into());
-    }
-    let mut at = 12;
+        ),
+        SnapshotError::Checksum => "checksum mismatch (truncated or corrupted)".into(),
+        other => other.to_string(),
+    };
+    // At least the length words of the sections of version 1.
+    let header = HEAD + 3 * 8;
+    let opened = match open_frame(buf, MAGIC, VERSION, header) {
+        Err(SnapshotError::Version {
+            found: VERSION_1, ..
+        }) => open_frame(buf, MAGIC, VERSION_1, header).map(|r| (r, VERSION_1)),
+        r => r.map(|r| (r, VERSION)),
+    };
+    let (mut r, version) = opened.map_err(why)?;
+    check_seal(buf, buf.len()).map_err(why)?;
+    // The sections end where the checksum begins.
+    let body = buf.len() - 8;
     let mut section = || -> Result<&[u8], String> {
-        let len = body
-            .get(at..at + 8)
-            .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
-            .ok_or("truncated")?;
-        let end = usize::try_from(len)
+        let len = r.u64().map_err(|_| "truncated")?;
+        let fits = usize::try_from(len)
             .ok()
-            .and_then(|l| (at + 8).checked_add(l))
-            .filter(|&e| e <= body.len())
-            .ok_or("a section runs past the end")?;
-        let s = &body[at + 8..end];
-        at = end;
-        Ok(s)
+            .filter(|&l| l <= body.saturating_sub(r.position()));
+        let len = fits.ok_or("a section runs past the end")?;
+        r.bytes(len).map_err(why)
     };
     let meta = section()?;
     let system = section()?.to_vec();
@@ -251,7 +249,7 @@ pub fn decode(buf: &[u8]) -> Result<Checkpoint, String> {
     } else {
         section()?.to_vec()
     };
-    if at != body.len() {
+    if r.position() != body {
         return Err("bytes after the last section".into());
     }
     let m: Meta =
@@ -342,6 +340,7 @@ pub fn remove_stale_temporaries(dir: &Path) {
 mod tests {
     use super::*;
     use crate::setup::Setup;
+    use shaketray_kernel::hash::Fnv1a;
 
     fn sample() -> Checkpoint {
         Checkpoint {
@@ -386,6 +385,29 @@ mod tests {
         assert_eq!(back, c);
         assert_eq!(back.saved.phi_sum.to_bits(), c.saved.phi_sum.to_bits());
         assert_eq!(encode(&back, 1e-4), bytes, "canonical");
+    }
+
+    /// The bytes are those of the table in the module docs, assembled here by hand.
+    #[test]
+    fn the_bytes_are_the_documented_layout() {
+        let c = sample();
+        let bytes = encode(&c, 1e-4);
+        let mut expected = b"SHKCHECK".to_vec();
+        expected.extend_from_slice(&2u32.to_le_bytes());
+        let meta_len = u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize;
+        let meta = bytes[20..20 + meta_len].to_vec();
+        let s = &c.saved;
+        for section in [&meta, &s.system, &s.meter, &s.neighbours] {
+            expected.extend_from_slice(&(section.len() as u64).to_le_bytes());
+            expected.extend_from_slice(section);
+        }
+        let mut h = Fnv1a::new();
+        h.bytes(&expected);
+        expected.extend_from_slice(&h.finish().to_le_bytes());
+        assert_eq!(bytes, expected);
+        let m: serde_json::Value = serde_json::from_slice(&meta).unwrap();
+        assert_eq!(m["step"], 1234);
+        assert_eq!(m["phi_sum_bits"], (0.1f64 + 0.2).to_bits());
     }
 
     /// A checkpoint of format version 1 (no neighbour reference) still reads.

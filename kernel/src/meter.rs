@@ -237,10 +237,7 @@ impl<const L: usize> AgglutinationMeter<L> {
                 have: buf.len(),
             });
         }
-        let mut w = Writer {
-            buf: &mut buf[..size],
-            at: 0,
-        };
+        let mut w = Writer::new(&mut buf[..size]);
         w.begin(METER_MAGIC, METER_FORMAT_VERSION);
         let words = [
             self.start_step,
@@ -253,7 +250,7 @@ impl<const L: usize> AgglutinationMeter<L> {
         .into_iter()
         .chain(self.reference.iter().map(|p| p.to_bits()));
         for word in words {
-            w.put(&word.to_le_bytes());
+            w.put_u64(word);
         }
         w.seal();
         Ok(size)
@@ -264,7 +261,11 @@ impl<const L: usize> AgglutinationMeter<L> {
     /// intact state of this format version that fits L (see the module docs).
     pub fn decode(buf: &[u8]) -> Result<Self, Error> {
         let mut r = open_frame(buf, METER_MAGIC, METER_FORMAT_VERSION, HEADER)?;
-        let [start_step, end_step, samples, spacing_sum, msd_sum, len] = [(); 6].map(|_| r.u64());
+        let mut words = [0; 6];
+        for word in words.iter_mut() {
+            *word = r.u64()?;
+        }
+        let [start_step, end_step, samples, spacing_sum, msd_sum, len] = words;
         if len > L as u64 {
             return Err(SnapshotError::Capacity {
                 found: len,
@@ -277,7 +278,7 @@ impl<const L: usize> AgglutinationMeter<L> {
         let mut reference = heapless::Vec::new();
         for _ in 0..len {
             // Cannot fail: len <= L was checked.
-            let _ = reference.push(r.f64());
+            let _ = reference.push(r.f64()?);
         }
         let meter = AgglutinationMeter {
             start_step,

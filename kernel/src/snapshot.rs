@@ -24,6 +24,17 @@
 //! refused snapshot leaves the system as it was. The one exception is [`Error::Crowded`]:
 //! the particles in contact overflow this system's pair capacity P, which shows only once
 //! the state is loaded; the system is then left empty and not ready.
+//!
+//! ## Frames
+//!
+//! The snapshot, the 1D meter's state ([`crate::meter`]) and the CLI's checkpoint file
+//! (`cli/src/checkpoint.rs`) are all *frames*: an 8-byte magic, a u32 format version, a
+//! body of the format's own, and the FNV-1a 64 ([`crate::hash`]) of every byte before it.
+//! [`Writer`] writes one into a buffer the caller has sized; [`open_frame`] checks the
+//! head, [`check_seal`] the length and checksum, and [`Reader`] reads the fields, every
+//! read checked against the end of the buffer. They are public so that a format built
+//! around the kernel's (the checkpoint, which holds a snapshot and a meter state) frames
+//! its bytes the same way, with one implementation of the checks.
 
 use crate::error::{Error, SnapshotError};
 use crate::hash::Fnv1a;
@@ -39,37 +50,63 @@ pub const fn snapshot_size(d: usize, n: usize) -> usize {
     HEADER + n * (1 + 24 * d) + 8
 }
 
-/// Writes little-endian fields one after another (also used for the 1D meter's state).
-pub(crate) struct Writer<'a> {
-    pub(crate) buf: &'a mut [u8],
-    pub(crate) at: usize,
+/// Writes a frame (see the module docs) field by field, little-endian, into a buffer the
+/// caller has sized for all of it: [`begin`](Self::begin), the body's [`put`](Self::put)s,
+/// then [`seal`](Self::seal).
+#[derive(Debug)]
+pub struct Writer<'a> {
+    buf: &'a mut [u8],
+    at: usize,
 }
 
-impl Writer<'_> {
-    pub(crate) fn put(&mut self, bytes: &[u8]) {
+impl<'a> Writer<'a> {
+    /// A writer at the start of `buf`.
+    pub fn new(buf: &'a mut [u8]) -> Self {
+        Writer { buf, at: 0 }
+    }
+
+    /// Bytes written so far.
+    pub fn position(&self) -> usize {
+        self.at
+    }
+
+    /// Append `bytes`.
+    ///
+    /// # Panics
+    /// If fewer than `bytes.len()` bytes of the buffer are left: the caller sizes the buffer
+    /// from what it is about to write (as [`snapshot_size`] does), so that is a bug of the
+    /// caller's, never of the data.
+    pub fn put(&mut self, bytes: &[u8]) {
         self.buf[self.at..self.at + bytes.len()].copy_from_slice(bytes);
         self.at += bytes.len();
     }
 
-    /// The frame's head, which both saved formats share (this module's snapshot and the 1D
-    /// meter's state): an 8-byte magic and a u32 format version.
-    pub(crate) fn begin(&mut self, magic: &[u8; 8], version: u32) {
+    /// Append a u64, little-endian.
+    pub fn put_u64(&mut self, value: u64) {
+        self.put(&value.to_le_bytes());
+    }
+
+    /// The frame's head: an 8-byte magic and a u32 format version.
+    pub fn begin(&mut self, magic: &[u8; 8], version: u32) {
         self.put(magic);
         self.put(&version.to_le_bytes());
     }
 
-    /// The frame's tail: the FNV-1a checksum of everything written before it.
-    pub(crate) fn seal(&mut self) {
+    /// The frame's tail: the FNV-1a 64 checksum of everything written before it.
+    pub fn seal(&mut self) {
         let mut h = Fnv1a::new();
         h.bytes(&self.buf[..self.at]);
         self.put(&h.finish().to_le_bytes());
     }
 }
 
-/// Open `buf` as a frame (see [`Writer::begin`]) of `magic` and `version` with at least
-/// `header` bytes before its checksum: a reader just past the version. Refuses short
-/// input, another magic and another version, in that order.
-pub(crate) fn open_frame<'a>(
+/// Open `buf` as a frame of `magic` and `version` with at least `header` bytes before its
+/// checksum: a reader just past the version (offset 12). Refuses short input
+/// ([`SnapshotError::Truncated`]), another magic ([`SnapshotError::BadMagic`]) and another
+/// version ([`SnapshotError::Version`]), in that order, so a format that reads several
+/// versions opens again with the version found. The checksum is [`check_seal`]'s, once the
+/// header has said how long the frame is.
+pub fn open_frame<'a>(
     buf: &'a [u8],
     magic: &[u8; 8],
     version: u32,
@@ -85,7 +122,7 @@ pub(crate) fn open_frame<'a>(
         return Err(SnapshotError::Truncated);
     }
     let mut r = Reader { buf, at: 8 };
-    let found = r.u32();
+    let found = r.u32()?;
     if found != version {
         return Err(SnapshotError::Version {
             found,
@@ -95,10 +132,11 @@ pub(crate) fn open_frame<'a>(
     Ok(r)
 }
 
-/// Check that a frame is exactly `size` bytes (the size its header implies) and that its
-/// last 8 are the checksum of the rest (see [`Writer::seal`]).
-pub(crate) fn check_seal(buf: &[u8], size: usize) -> Result<(), SnapshotError> {
-    if buf.len() < size {
+/// Check that a frame is exactly `size` bytes (the size its header implies; shorter is
+/// [`SnapshotError::Truncated`], longer [`SnapshotError::Invalid`]) and that its last 8 are
+/// the checksum of the rest (see [`Writer::seal`]; else [`SnapshotError::Checksum`]).
+pub fn check_seal(buf: &[u8], size: usize) -> Result<(), SnapshotError> {
+    if buf.len() < size || size < 8 {
         return Err(SnapshotError::Truncated);
     }
     if buf.len() > size {
@@ -106,33 +144,55 @@ pub(crate) fn check_seal(buf: &[u8], size: usize) -> Result<(), SnapshotError> {
     }
     let mut h = Fnv1a::new();
     h.bytes(&buf[..size - 8]);
-    if h.finish() != (Reader { buf, at: size - 8 }).u64() {
+    if h.finish() != (Reader { buf, at: size - 8 }).u64()? {
         return Err(SnapshotError::Checksum);
     }
     Ok(())
 }
 
-/// Reads little-endian fields one after another (also used for the 1D meter's state).
-pub(crate) struct Reader<'a> {
-    pub(crate) buf: &'a [u8],
-    pub(crate) at: usize,
+/// Reads a frame's fields one after another, little-endian (from [`open_frame`]). A read
+/// past the end of the buffer is [`SnapshotError::Truncated`] and reads nothing.
+#[derive(Debug)]
+pub struct Reader<'a> {
+    buf: &'a [u8],
+    at: usize,
 }
 
-impl Reader<'_> {
-    pub(crate) fn take<const K: usize>(&mut self) -> [u8; K] {
+impl<'a> Reader<'a> {
+    /// The offset of the next read.
+    pub fn position(&self) -> usize {
+        self.at
+    }
+
+    /// The next `len` bytes.
+    pub fn bytes(&mut self, len: usize) -> Result<&'a [u8], SnapshotError> {
+        let end = self
+            .at
+            .checked_add(len)
+            .filter(|&e| e <= self.buf.len())
+            .ok_or(SnapshotError::Truncated)?;
+        let out = &self.buf[self.at..end];
+        self.at = end;
+        Ok(out)
+    }
+
+    fn array<const K: usize>(&mut self) -> Result<[u8; K], SnapshotError> {
         let mut out = [0; K];
-        out.copy_from_slice(&self.buf[self.at..self.at + K]);
-        self.at += K;
-        out
+        out.copy_from_slice(self.bytes(K)?);
+        Ok(out)
     }
-    pub(crate) fn u32(&mut self) -> u32 {
-        u32::from_le_bytes(self.take())
+
+    pub fn u32(&mut self) -> Result<u32, SnapshotError> {
+        self.array().map(u32::from_le_bytes)
     }
-    pub(crate) fn u64(&mut self) -> u64 {
-        u64::from_le_bytes(self.take())
+
+    pub fn u64(&mut self) -> Result<u64, SnapshotError> {
+        self.array().map(u64::from_le_bytes)
     }
-    pub(crate) fn f64(&mut self) -> f64 {
-        f64::from_bits(self.u64())
+
+    /// An f64 from its bit pattern.
+    pub fn f64(&mut self) -> Result<f64, SnapshotError> {
+        self.u64().map(f64::from_bits)
     }
 }
 
@@ -155,10 +215,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             });
         }
         let n = self.len;
-        let mut w = Writer {
-            buf: &mut buf[..size],
-            at: 0,
-        };
+        let mut w = Writer::new(&mut buf[..size]);
         w.begin(MAGIC, FORMAT_VERSION);
         w.put(&(D as u32).to_le_bytes());
         w.put(&(N as u64).to_le_bytes());
@@ -203,12 +260,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             buf,
             at: HEADER + n + 8 * D * n,
         };
-        if (0..2 * D * n).any(|_| !state.f64().is_finite()) {
-            return Err(SnapshotError::Invalid.into());
+        for _ in 0..2 * D * n {
+            if !state.f64()?.is_finite() {
+                return Err(SnapshotError::Invalid.into());
+            }
         }
-        r.at += n;
-        // Everything is checked (the header admitted the parameters and the count): from
-        // here on the system is overwritten.
+        r.bytes(n)?;
+        // Everything is checked (the header admitted the parameters and the count, and the
+        // frame's size, so no read below can fail): from here on the system is overwritten.
         self.configure(&header.params, n);
         self.skin = header.skin;
         self.overlap_limit = header.overlap_limit;
@@ -216,19 +275,19 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         self.species[..n].copy_from_slice(codes);
         for q in self.pos[..n].iter_mut() {
             for c in q.iter_mut() {
-                *c = r.u64();
+                *c = r.u64()?;
             }
         }
         // The velocity floor of the step (a no-op on any snapshot a system wrote, whose
         // velocities already keep it, and whose carried forces are never subnormal).
         for v in self.vel[..n].iter_mut() {
             for c in v.iter_mut() {
-                *c = flush_tiny(r.f64());
+                *c = flush_tiny(r.f64()?);
             }
         }
         for f in self.force[..n].iter_mut() {
             for c in f.iter_mut() {
-                let value = r.f64();
+                let value = r.f64()?;
                 *c = if value.is_subnormal() { 0.0 } else { value };
             }
         }
@@ -306,15 +365,15 @@ struct Header {
 /// Check a snapshot's framing, checksum and parameters without touching any system.
 fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, SnapshotError> {
     let mut r = open_frame(buf, MAGIC, FORMAT_VERSION, HEADER)?;
-    let dim = r.u32();
+    let dim = r.u32()?;
     if dim != D as u32 {
         return Err(SnapshotError::Dimension {
             found: dim,
             expected: D as u32,
         });
     }
-    let _writer_capacity = r.u64();
-    let len = r.u64();
+    let _writer_capacity = r.u64()?;
+    let len = r.u64()?;
     if len > N as u64 {
         return Err(SnapshotError::Capacity {
             found: len,
@@ -323,13 +382,13 @@ fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, S
     }
     let len = len as usize;
     check_seal(buf, snapshot_size(D, len))?;
-    let step = r.u64();
+    let step = r.u64()?;
     let mut w = [0.0; 14];
     for v in w.iter_mut() {
-        *v = r.f64();
+        *v = r.f64()?;
     }
-    let skin = r.f64();
-    let overlap_limit = r.f64();
+    let skin = r.f64()?;
+    let overlap_limit = r.f64()?;
     let params = Params {
         box_size: w[0],
         dt: w[1],
@@ -364,4 +423,61 @@ fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, S
         skin,
         overlap_limit,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame written with `Writer` opens, checks and reads back; every damage is refused
+    /// with its own error, and no read runs past the end.
+    #[test]
+    fn a_frame_reads_back_and_refuses_damage() {
+        let mut buf = [0u8; 12 + 8 + 3 + 8];
+        let mut w = Writer::new(&mut buf);
+        w.begin(b"TESTTEST", 7);
+        w.put_u64(0x0102_0304_0506_0708);
+        w.put(b"abc");
+        w.seal();
+        assert_eq!(w.position(), buf.len());
+
+        let mut r = open_frame(&buf, b"TESTTEST", 7, 11).unwrap();
+        check_seal(&buf, buf.len()).unwrap();
+        assert_eq!(r.position(), 12);
+        assert_eq!(r.u64(), Ok(0x0102_0304_0506_0708));
+        assert_eq!(r.bytes(3), Ok(&b"abc"[..]));
+        let mut h = Fnv1a::new();
+        h.bytes(&buf[..buf.len() - 8]);
+        assert_eq!(r.u64(), Ok(h.finish()));
+        // Past the end: refused, and nothing is consumed.
+        assert_eq!(r.u32(), Err(SnapshotError::Truncated));
+        assert_eq!(r.bytes(usize::MAX), Err(SnapshotError::Truncated));
+        assert_eq!(r.position(), buf.len());
+
+        let open = |b: &[u8]| open_frame(b, b"TESTTEST", 7, 11).map(|_| ());
+        assert_eq!(open(&buf[..7]), Err(SnapshotError::Truncated));
+        assert_eq!(
+            open_frame(&buf, b"OTHERMAG", 7, 11).map(|_| ()),
+            Err(SnapshotError::BadMagic)
+        );
+        assert_eq!(open(&buf[..18]), Err(SnapshotError::Truncated));
+        assert_eq!(
+            open_frame(&buf, b"TESTTEST", 8, 11).map(|_| ()),
+            Err(SnapshotError::Version {
+                found: 7,
+                expected: 8
+            })
+        );
+        assert_eq!(
+            check_seal(&buf[..buf.len() - 1], buf.len()),
+            Err(SnapshotError::Truncated)
+        );
+        assert_eq!(check_seal(&buf, buf.len() - 1), Err(SnapshotError::Invalid));
+        let mut flipped = buf;
+        flipped[20] ^= 1;
+        assert_eq!(
+            check_seal(&flipped, flipped.len()),
+            Err(SnapshotError::Checksum)
+        );
+    }
 }
