@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # shaketray installed as its users install it (tests/run-all.sh runs this):
 #
-#     bash tests/install.sh [c]
+#     bash tests/install.sh [c] [python]      (both when none is named)
 #
 # C and C++: scripts/install.sh into a temporary prefix, then
 #  - the SONAME of the installed library (readelf -d) and its links;
@@ -12,6 +12,13 @@
 #  - the dynamic programs load the installed library by its SONAME, the static ones don't
 #    load it, and every one prints the golden hash of tests/golden/values.txt;
 #  - SHAKETRAY_VERSION_MAJOR/_MINOR/_PATCH of the installed header equal shaketray_version().
+#
+# Python: in a fresh venv in a temporary folder, `pip install ./python` (setuptools-rust builds
+# the library into the package); python/tests then pass against the installed package, with the
+# checkout's python/ off the path, and `python -m shaketray` prints the golden hash; the same
+# after pip uninstall and a new install built from scratch; and `pip wheel ./python` gives a
+# wheel (with the library and py.typed) that passes them in another fresh venv. The wheels
+# pip needs are cached in ~/.cache/shaketray/pip-wheels, so reruns stay offline.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -31,9 +38,9 @@ quiet() {
 }
 
 parts=("$@")
-[ ${#parts[@]} -gt 0 ] || parts=(c)
+[ ${#parts[@]} -gt 0 ] || parts=(c python)
 for part in "${parts[@]}"; do
-    case "$part" in c) ;; *) echo "usage: bash tests/install.sh [c]" >&2; exit 2 ;; esac
+    case "$part" in c | python) ;; *) echo "usage: bash tests/install.sh [c] [python]" >&2; exit 2 ;; esac
 done
 
 golden=$(sed -n 's/^paper_2d\.steps_1000\.hash *= *//p' tests/golden/values.txt)
@@ -154,6 +161,76 @@ EOF
     done
     printf '%-24s %s\n' golden "$golden"
     "$bin/version" || fail "SHAKETRAY_VERSION_* differ from shaketray_version()"
+}
+
+test_python() {
+    local py=${PYTHON:-python3}
+    local wheels=${SHAKETRAY_PIP_WHEELS:-$HOME/.cache/shaketray/pip-wheels}
+    local needs=("setuptools>=77" "setuptools-rust>=1.9" numpy pytest)
+    # The build backend, numpy and pytest come from a folder of wheels outside the checkout,
+    # filled from PyPI the first time: every pip below runs with --no-index.
+    if "$py" -m pip download -q --no-index --find-links "$wheels" -d "$wheels" "${needs[@]}" >/dev/null 2>&1; then
+        echo "setuptools, setuptools-rust, numpy, pytest: cached wheels in $wheels"
+    else
+        sub "downloading setuptools, setuptools-rust, numpy and pytest from PyPI into $wheels"
+        mkdir -p "$wheels"
+        quiet "$py" -m pip download -q -d "$wheels" "${needs[@]}"
+    fi
+    export PIP_NO_INDEX=1 PIP_FIND_LINKS=$wheels PIP_DISABLE_PIP_VERSION_CHECK=1
+    # Its own cargo target folder, so that target/release stays as cargo build left it.
+    export CARGO_TARGET_DIR=$root/target/pip
+    unset SHAKETRAY_LIB PYTHONPATH
+
+    fresh_venv() {
+        "$py" -m venv "$1"
+        quiet "$1/bin/python" -m pip install -q pytest
+    }
+    # The Python tests against the installed package, from a folder outside the checkout.
+    installed_tests() {
+        local venv=$1 who=$2
+        (cd "$work" && SHAKETRAY_TEST_INSTALLED=1 "$venv/bin/python" -m pytest -q \
+            -p no:cacheprovider "$root/python/tests") || fail "the Python tests ($who)"
+        check_hash "python ($who)" env -C "$work" "$venv/bin/python" -m shaketray 1000
+    }
+    # No leftovers of an earlier build in python/ (setuptools' build folder).
+    clean_build() { rm -rf python/build python/shaketray.egg-info; }
+
+    sub "pip install ./python into a fresh venv"
+    local venv=$work/venv-pip
+    fresh_venv "$venv"
+    clean_build
+    quiet "$venv/bin/python" -m pip install ./python
+    installed_tests "$venv" "pip install"
+
+    sub "pip uninstall, then pip install again (a new build)"
+    quiet "$venv/bin/python" -m pip uninstall -y shaketray
+    if (cd "$work" && "$venv/bin/python" -c "import shaketray" 2>/dev/null); then
+        fail "shaketray still imports after pip uninstall"
+    fi
+    clean_build
+    rm -f "$CARGO_TARGET_DIR/release/libshaketray.so" # so that cargo builds it again
+    quiet "$venv/bin/python" -m pip install ./python
+    [ -f "$CARGO_TARGET_DIR/release/libshaketray.so" ] || fail "the reinstall did not build libshaketray"
+    installed_tests "$venv" "reinstalled"
+
+    sub "pip wheel ./python, and the wheel into another fresh venv"
+    local wheelhouse=$work/wheelhouse
+    clean_build
+    quiet "$venv/bin/python" -m pip wheel --no-deps -w "$wheelhouse" ./python
+    local wheel
+    wheel=$(echo "$wheelhouse"/shaketray-*.whl)
+    [ -f "$wheel" ] || fail "pip wheel made no shaketray wheel"
+    "$py" - "$wheel" <<'PY' || fail "the wheel lacks the library or py.typed"
+import sys, zipfile
+names = zipfile.ZipFile(sys.argv[1]).namelist()
+print(sys.argv[1].rsplit("/", 1)[1] + ":", ", ".join(n for n in names if not n.endswith("/RECORD")))
+assert any(n.startswith("shaketray/libshaketray") and n.endswith(".so") for n in names)
+assert "shaketray/py.typed" in names
+PY
+    local venv2=$work/venv-wheel
+    fresh_venv "$venv2"
+    quiet "$venv2/bin/python" -m pip install "$wheel"
+    installed_tests "$venv2" "wheel"
 }
 
 for part in "${parts[@]}"; do

@@ -34,7 +34,7 @@ bash ffi/tests/callers.sh
 step "web page: headless chromium runs the served page to the golden hash and Phi"
 bash tests/web.sh browser
 
-step "installs: C through pkg-config and CMake (scripts/install.sh)"
+step "installs: C through pkg-config and CMake (scripts/install.sh); Python through pip (fresh venvs)"
 bash tests/install.sh
 
 step "Slurm: a job array of docs/slurm-sweep.sh, SIGTERM mid-point and requeue; GNU parallel"

@@ -2,7 +2,7 @@
 # The C ABI's callers, built and run (tests/run-all.sh runs this):
 #  - include/shaketray.h compiles alone as C99 and C++11 with -Wall -Wextra -Werror -pedantic;
 #  - examples/c (linked statically and dynamically), examples/cpp (RAII wrapper) and
-#    python/shaketray.py each run the default case for 1,000 steps, and their state hashes
+#    python/shaketray each run the default case for 1,000 steps, and their state hashes
 #    and the Rust kernel's all equal paper_2d.steps_1000.hash in tests/golden/values.txt;
 #  - ffi/tests/c/abi_test.c (bad input of every kind) and the C and C++ examples run under
 #    valgrind memcheck with zero errors and no leaks;
@@ -78,7 +78,7 @@ declare -A hashes=(
     [c_static]=$(hash_of "$OUT/paper_default_static" 1000)
     [c_dynamic]=$(hash_of "$OUT/paper_default_dynamic" 1000)
     [cpp]=$(hash_of "$OUT/paper_default_cpp" 1000)
-    [python]=$(SHAKETRAY_LIB="$PWD/$LIB/libshaketray.so" hash_of python3 python/shaketray.py 1000)
+    [python]=$(SHAKETRAY_LIB="$PWD/$LIB/libshaketray.so" PYTHONPATH=python hash_of python3 -m shaketray 1000)
 )
 status=0
 for who in rust c_static c_dynamic cpp python; do

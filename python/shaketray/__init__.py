@@ -15,16 +15,18 @@ one shortcut: it reads the dimension and particle count from the snapshot's head
 
 Every failure raises ShaketrayError carrying the library's status and detailed message.
 
-The shared library (libshaketray.so) is looked for, in order: the path in the environment
-variable SHAKETRAY_LIB (a file, or a folder holding it); next to this module; in the cargo
-target folder ($CARGO_TARGET_DIR, else ../target beside this folder), release before debug.
-Build it with `cargo build --release -p shaketray-ffi`.
+The shared library is looked for, in order: the path in the environment variable
+SHAKETRAY_LIB (a file, or a folder holding libshaketray.so); inside this package, where
+`pip install ./python` puts the one it builds (libshaketray<EXT_SUFFIX>, or libshaketray.so);
+and, in a checkout of the repository, its cargo target folder ($CARGO_TARGET_DIR, else
+target/), release before debug, as `cargo build --release -p shaketray-ffi` builds it.
 
 Threads: ctypes releases the GIL during each call, so distinct Simulation objects may step
 on different threads at once; one Simulation must not be used by two threads at once.
 """
 
 import ctypes
+import importlib.machinery
 import os
 import struct
 import sys
@@ -195,10 +197,15 @@ _LIBRARY_NAMES = {"darwin": "libshaketray.dylib", "win32": "shaketray.dll"}
 def _candidates():
     name = _LIBRARY_NAMES.get(sys.platform, "libshaketray.so")
     here = Path(__file__).resolve().parent
-    target = Path(os.environ.get("CARGO_TARGET_DIR") or here.parent / "target")
+    # Bundled by pip: setuptools-rust names it like an extension module.
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        yield here / f"libshaketray{suffix}"
     yield here / name
-    yield target / "release" / name
-    yield target / "debug" / name
+    checkout = here.parent.parent
+    if (checkout / "ffi" / "Cargo.toml").is_file():
+        target = Path(os.environ.get("CARGO_TARGET_DIR") or checkout / "target")
+        yield target / "release" / name
+        yield target / "debug" / name
 
 
 def _find_library():
@@ -215,8 +222,9 @@ def _find_library():
         if path.is_file():
             return path
     raise ImportError(
-        "libshaketray not found (build it with `cargo build --release -p shaketray-ffi`, "
-        "or set SHAKETRAY_LIB); looked in: " + ", ".join(map(str, tried))
+        "libshaketray not found (pip install ./python, or cargo build --release -p "
+        "shaketray-ffi in a checkout, or set SHAKETRAY_LIB); looked in: "
+        + ", ".join(map(str, dict.fromkeys(map(str, tried))))
     )
 
 
@@ -587,13 +595,3 @@ class Simulation:
             f"<Simulation {self.dimension}D, {len(self)} particles, step {self.step_count}, "
             f"t = {self.time:g} s>"
         )
-
-
-if __name__ == "__main__":
-    # The default case, printed as the C and C++ examples print it.
-    steps = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
-    sim = Simulation().set_area_fractions(0.30, 0.25, seed=1)
-    sim.step(steps)
-    print(f"shaketray {version()} (Python): {len(sim)} particles, {steps} steps, t = {sim.time:g} s")
-    print(f"phi_m40 = {sim.order_parameter(40)!r}")
-    print(f"hash = 0x{sim.state_hash:016x}")

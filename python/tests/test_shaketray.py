@@ -1,6 +1,9 @@
-"""Tests of the Python binding (python/shaketray.py) over libshaketray.
+"""Tests of the Python binding (python/shaketray) over libshaketray.
 
 Run: python3 -m pytest -q python/tests   (after cargo build --release -p shaketray-ffi)
+
+With SHAKETRAY_TEST_INSTALLED=1 they test the package that pip installed instead, with the
+checkout's python/ off the path (tests/install.sh).
 """
 
 import ctypes
@@ -14,7 +17,9 @@ import numpy as np
 import pytest
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
+INSTALLED = os.environ.get("SHAKETRAY_TEST_INSTALLED") == "1"
+if not INSTALLED:
+    sys.path.insert(0, str(HERE.parent))
 
 import shaketray  # noqa: E402
 from shaketray import STATUS, ShaketrayError, Simulation, default_params  # noqa: E402
@@ -235,17 +240,29 @@ def test_params_and_counters():
     assert shaketray.version()
 
 
-def test_the_library_is_found_by_the_environment_variable():
+def _library_in_a_fresh_process(env, cwd):
     code = "import shaketray; print(shaketray.library_path())"
-    env = dict(os.environ, SHAKETRAY_LIB=str(shaketray.library_path()))
-    out = subprocess.run(
-        [sys.executable, "-c", code], cwd=HERE.parent, env=env, capture_output=True, text=True
+    if not INSTALLED:
+        env["PYTHONPATH"] = str(HERE.parent)
+    return subprocess.run(
+        [sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True
     )
+
+
+def test_the_environment_variable_overrides_where_the_library_is_found(tmp_path):
+    copy = tmp_path / "elsewhere" / "libshaketray.so"
+    copy.parent.mkdir()
+    copy.write_bytes(Path(shaketray.library_path()).read_bytes())
+    env = {k: v for k, v in os.environ.items() if k != "SHAKETRAY_LIB"}
+    out = _library_in_a_fresh_process(dict(env), tmp_path)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == str(shaketray.library_path())
-    env["SHAKETRAY_LIB"] = "/nonexistent/libshaketray.so"
-    out = subprocess.run(
-        [sys.executable, "-c", code], cwd=HERE.parent, env=env, capture_output=True, text=True
+    for given in (copy, copy.parent):  # the file, or the folder holding it
+        out = _library_in_a_fresh_process(dict(env, SHAKETRAY_LIB=str(given)), tmp_path)
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.strip() == str(copy)
+    out = _library_in_a_fresh_process(
+        dict(env, SHAKETRAY_LIB="/nonexistent/libshaketray.so"), tmp_path
     )
     assert out.returncode != 0
     assert "SHAKETRAY_LIB" in out.stderr
@@ -276,3 +293,16 @@ def test_an_older_smaller_params_struct_gets_the_defaults_for_the_rest():
     with pytest.raises(ShaketrayError) as e:
         Simulation(p)
     assert e.value.status == STATUS["UNKNOWN_STRUCT_SIZE"]
+
+
+@pytest.mark.skipif(not INSTALLED, reason="tests the package pip installed")
+def test_the_installed_package_carries_its_library_and_type_marker():
+    package = Path(shaketray.__file__).resolve().parent
+    assert HERE.parent not in package.parents and package != HERE.parent / "shaketray"
+    assert "SHAKETRAY_LIB" not in os.environ
+    assert Path(shaketray.library_path()).parent == package
+    assert (package / "py.typed").is_file()
+    from importlib.metadata import requires, version
+
+    assert version("shaketray") == shaketray.version()
+    assert any(r.split(";")[0].strip() == "numpy" for r in requires("shaketray") or [])

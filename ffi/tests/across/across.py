@@ -1,5 +1,5 @@
 """The Python end of the cross-process, cross-language snapshot test
-(ffi/tests/snapshot_across.sh), through python/shaketray.py. Same arguments and output as
+(ffi/tests/snapshot_across.sh), through python/shaketray. Same arguments and output as
 ffi/examples/snapshot_across.rs:
 
     python3 across.py run    2d|1d STEPS        uninterrupted run from the initial state
