@@ -17,7 +17,8 @@
 # the library into the package); python/tests then pass against the installed package, with the
 # checkout's python/ off the path, and `python -m shaketray` prints the golden hash; the same
 # after pip uninstall and a new install built from scratch; and `pip wheel ./python` gives a
-# wheel (with the library and py.typed) that passes them in another fresh venv. The wheels
+# wheel (with the library and py.typed) that passes them in another fresh venv, where
+# mypy --strict finds the package's hints complete and sees them from a caller. The wheels
 # pip needs are cached in ~/.cache/shaketray/pip-wheels, so reruns stay offline.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -166,19 +167,23 @@ EOF
 test_python() {
     local py=${PYTHON:-python3}
     local wheels=${SHAKETRAY_PIP_WHEELS:-$HOME/.cache/shaketray/pip-wheels}
-    local needs=("setuptools>=77" "setuptools-rust>=1.9" numpy pytest)
+    local needs=("setuptools>=77" "setuptools-rust>=1.9" numpy pytest mypy)
     # The build backend, numpy and pytest come from a folder of wheels outside the checkout,
     # filled from PyPI the first time: every pip below runs with --no-index.
     if "$py" -m pip download -q --no-index --find-links "$wheels" -d "$wheels" "${needs[@]}" >/dev/null 2>&1; then
-        echo "setuptools, setuptools-rust, numpy, pytest: cached wheels in $wheels"
+        echo "setuptools, setuptools-rust, numpy, pytest, mypy: cached wheels in $wheels"
     else
-        sub "downloading setuptools, setuptools-rust, numpy and pytest from PyPI into $wheels"
+        sub "downloading setuptools, setuptools-rust, numpy, pytest and mypy from PyPI into $wheels"
         mkdir -p "$wheels"
         quiet "$py" -m pip download -q -d "$wheels" "${needs[@]}"
     fi
     export PIP_NO_INDEX=1 PIP_FIND_LINKS=$wheels PIP_DISABLE_PIP_VERSION_CHECK=1
-    # Its own cargo target folder, so that target/release stays as cargo build left it.
-    export CARGO_TARGET_DIR=$root/target/pip
+    # Built for the explicit host target, as scripts/install.sh builds (target/<host>/release:
+    # the kernel is compiled once for both), so that target/release stays as cargo build left it.
+    local host
+    host=$(rustc -vV | sed -n 's/^host: //p')
+    export CARGO_BUILD_TARGET=$host
+    local built=${CARGO_TARGET_DIR:-$root/target}/$host/release/libshaketray.so
     unset SHAKETRAY_LIB PYTHONPATH
 
     fresh_venv() {
@@ -208,9 +213,9 @@ test_python() {
         fail "shaketray still imports after pip uninstall"
     fi
     clean_build
-    rm -f "$CARGO_TARGET_DIR/release/libshaketray.so" # so that cargo builds it again
+    rm -f "$built" # so that cargo builds it again
     quiet "$venv/bin/python" -m pip install ./python
-    [ -f "$CARGO_TARGET_DIR/release/libshaketray.so" ] || fail "the reinstall did not build libshaketray"
+    [ -f "$built" ] || fail "the reinstall did not build $built"
     installed_tests "$venv" "reinstalled"
 
     sub "pip wheel ./python, and the wheel into another fresh venv"
@@ -231,6 +236,24 @@ PY
     fresh_venv "$venv2"
     quiet "$venv2/bin/python" -m pip install "$wheel"
     installed_tests "$venv2" "wheel"
+
+    sub "the type hints as a type checker sees them (mypy --strict, py.typed)"
+    quiet "$venv2/bin/python" -m pip install -q mypy
+    local mypy=("$venv2/bin/python" -m mypy --strict --cache-dir "$work/mypy-cache")
+    (cd "$work" && quiet "${mypy[@]}" -p shaketray)
+    cat >"$work/typed_use.py" <<'PY'
+import shaketray
+
+sim = shaketray.Simulation(area_fractions=(0.30, 0.25), seed=1)
+state_hash: int = sim.state_hash
+time: str = sim.time
+PY
+    local found
+    found=$(cd "$work" && "${mypy[@]}" typed_use.py 2>&1) && fail "mypy accepted a float as a str"
+    # Without py.typed mypy would skip the package and find no mismatch.
+    [ "$found" = 'typed_use.py:5: error: Incompatible types in assignment (expression has type "float", variable has type "str")  [assignment]
+Found 1 error in 1 file (checked 1 source file)' ] || { echo "$found"; fail "mypy did not see the hints"; }
+    echo "mypy --strict -p shaketray: no issues; a float used as a str: the one error"
 }
 
 for part in "${parts[@]}"; do

@@ -25,6 +25,8 @@ Threads: ctypes releases the GIL during each call, so distinct Simulation object
 on different threads at once; one Simulation must not be used by two threads at once.
 """
 
+from __future__ import annotations
+
 import ctypes
 import importlib.machinery
 import os
@@ -46,8 +48,10 @@ from ctypes import (
     c_void_p,
 )
 from pathlib import Path
+from typing import Any, Callable, Dict, Iterator, Optional, Tuple, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = [
     "Simulation",
@@ -94,7 +98,7 @@ class ShaketrayError(Exception):
     """A failed library call. `status` is the code, `status_name` its name (e.g.
     "SHAKETRAY_STATUS_INVALID_PARAMS"), `detail` the library's detailed message."""
 
-    def __init__(self, status, detail):
+    def __init__(self, status: int, detail: str) -> None:
         self.status = status
         self.status_name = _lib.shaketray_status_name(status).decode()
         self.detail = detail
@@ -111,7 +115,7 @@ class _Sized(Structure):
     """A struct that starts with its size (include/shaketray.h, "Structs"): made with
     size = sizeof this module's struct, which the library reads and writes, no more."""
 
-    def __init__(self, **fields):
+    def __init__(self, **fields: Any) -> None:
         super().__init__(size=ctypes.sizeof(type(self)), **fields)
 
 
@@ -137,7 +141,7 @@ class Params(_Sized):
         ("placement_max_iterations", c_uint32),
     ]
 
-    def copy(self):
+    def copy(self) -> Params:
         other = Params()
         ctypes.memmove(byref(other), byref(self), ctypes.sizeof(Params))
         return other
@@ -187,14 +191,15 @@ class _Profile(_Sized):
     ]
 
 
-def _as_dict(struct):
-    return {name: getattr(struct, name) for name, _ in struct._fields_ if name != "size"}
+def _as_dict(struct: Structure) -> Dict[str, Any]:
+    names = (field[0] for field in struct._fields_)
+    return {name: getattr(struct, name) for name in names if name != "size"}
 
 
 _LIBRARY_NAMES = {"darwin": "libshaketray.dylib", "win32": "shaketray.dll"}
 
 
-def _candidates():
+def _candidates() -> Iterator[Path]:
     name = _LIBRARY_NAMES.get(sys.platform, "libshaketray.so")
     here = Path(__file__).resolve().parent
     # Bundled by pip: setuptools-rust names it like an extension module.
@@ -208,7 +213,7 @@ def _candidates():
         yield target / "debug" / name
 
 
-def _find_library():
+def _find_library() -> Path:
     explicit = os.environ.get("SHAKETRAY_LIB")
     if explicit:
         path = Path(explicit)
@@ -228,7 +233,7 @@ def _find_library():
     )
 
 
-def _load():
+def _load() -> Tuple[ctypes.CDLL, Path]:
     path = _find_library()
     lib = ctypes.CDLL(str(path))
     S, P = c_int32, POINTER
@@ -282,17 +287,17 @@ def _load():
 _lib, _path = _load()
 
 
-def library_path():
+def library_path() -> Path:
     """The path of the shared library in use."""
     return _path
 
 
-def version():
+def version() -> str:
     """The library's version string."""
-    return _lib.shaketray_version().decode()
+    return str(_lib.shaketray_version().decode())
 
 
-def _message(handle):
+def _message(handle: Optional[c_void_p]) -> str:
     needed = c_size_t(0)
     _lib.shaketray_last_error(handle, None, 0, byref(needed))
     buf = ctypes.create_string_buffer(needed.value + 1)
@@ -300,24 +305,26 @@ def _message(handle):
     return buf.value.decode("utf-8", "replace")
 
 
-def _check(status, handle=None):
+def _check(status: int, handle: Optional[c_void_p] = None) -> None:
     if status != 0:
         raise ShaketrayError(status, _message(handle))
 
 
-def default_params(dimension=2, **fields):
+def default_params(dimension: int = 2, **fields: Any) -> Params:
     """The paper's parameters (Table 1) for dimension 2 (W = 40 cm) or 1 (W = 20 cm), with
     any top-level field overridden by keyword, e.g. default_params(2, box_size=20.0)."""
     p = Params()
     _check(_lib.shaketray_params_default(dimension, byref(p)))
     for name, value in fields.items():
-        if name not in dict(Params._fields_):
+        if name not in {field[0] for field in Params._fields_}:
             raise TypeError(f"shaketray_params has no field {name!r}")
         setattr(p, name, value)
     return p
 
 
-def counts_for_area_fractions(rho_l, rho_s, params=None):
+def counts_for_area_fractions(
+    rho_l: float, rho_s: float, params: Optional[Params] = None
+) -> Tuple[int, int]:
     """(N_L, N_S) of area fractions (rho_L, rho_S) in 2D (611 and 2037 for the paper's
     default (0.30, 0.25) at W = 40), under `params` (default: default_params(2))."""
     p = default_params(2) if params is None else params
@@ -326,11 +333,14 @@ def counts_for_area_fractions(rho_l, rho_s, params=None):
     return n_l.value, n_s.value
 
 
-def _f64_array(values, count, name):
+def _f64_array(values: npt.ArrayLike, count: int, name: str) -> npt.NDArray[np.float64]:
     a = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
     if a.size != count:
         raise ValueError(f"{name} has {a.size} values, {count} expected")
     return a
+
+
+_S = TypeVar("_S", bound="Simulation")
 
 
 class Simulation:
@@ -345,8 +355,10 @@ class Simulation:
     hold, rounded up to the library's tier (at least 8192 in 2D and 4096 in 1D).
     """
 
-    def __init__(self, params=None, capacity=0, *, dimension=2):
-        self._handle = None
+    def __init__(
+        self, params: Optional[Params] = None, capacity: int = 0, *, dimension: int = 2
+    ) -> None:
+        self._handle: Optional[c_void_p] = None
         if params is None:
             params = default_params(dimension)
         self._params_in = params.copy()
@@ -355,7 +367,7 @@ class Simulation:
         self._handle = handle
 
     @classmethod
-    def from_snapshot(cls, data, params=None):
+    def from_snapshot(cls: type[_S], data: bytes, params: Optional[Params] = None) -> _S:
         """A new system restored from snapshot bytes, its dimension and particle count
         read from the snapshot's header (`params` supplies the meter window): the one
         shortcut, as the caller would otherwise parse the header."""
@@ -370,61 +382,67 @@ class Simulation:
 
     # -- lifetime -------------------------------------------------------------------------
 
-    def close(self):
+    def close(self) -> None:
         """Release the system now (also done when the object is collected)."""
         if self._handle is not None:
             _lib.shaketray_free(self._handle)
             self._handle = None
 
-    def __enter__(self):
+    def __enter__(self: _S) -> _S:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def __del__(self):
+    def __del__(self) -> None:
         try:
             self.close()
         except Exception:
             pass
 
-    def _live(self):
+    def _live(self) -> c_void_p:
         if self._handle is None:
             raise ValueError("this Simulation was closed")
         return self._handle
 
-    def _call(self, fn, *args):
+    def _call(self, fn: Callable[..., int], *args: Any) -> None:
         handle = self._live()
         _check(fn(handle, *args), handle)
 
-    def _get(self, fn, ctype):
+    def _get(self, fn: Callable[..., int], ctype: Any) -> Any:
         out = ctype()
         self._call(fn, byref(out))
         return out.value
 
-    def _info(self):
+    def _info(self) -> _Info:
         info = _Info()
         self._call(_lib.shaketray_get_info, byref(info))
         return info
 
     # -- state ----------------------------------------------------------------------------
 
-    def set_area_fractions(self, rho_l, rho_s, seed=1):
+    def set_area_fractions(self: _S, rho_l: float, rho_s: float, seed: int = 1) -> _S:
         """Replace the state by the random 2D state of area fractions (rho_L, rho_S)."""
         self._call(_lib.shaketray_set_area_fractions, c_double(rho_l), c_double(rho_s), seed)
         return self
 
-    def set_random(self, n_large, n_small, seed=1):
+    def set_random(self: _S, n_large: int, n_small: int, seed: int = 1) -> _S:
         """Replace the state by a random state of N_L and N_S particles (1D or 2D)."""
         self._call(_lib.shaketray_set_random, n_large, n_small, seed)
         return self
 
-    def set_block(self, n_large, n_small):
+    def set_block(self: _S, n_large: int, n_small: int) -> _S:
         """Replace the state by the 1D unmixed block state of N_L and N_S particles."""
         self._call(_lib.shaketray_set_block, n_large, n_small)
         return self
 
-    def set_state(self, species, positions, velocities, step=0):
+    def set_state(
+        self: _S,
+        species: npt.ArrayLike,
+        positions: npt.ArrayLike,
+        velocities: npt.ArrayLike,
+        step: int = 0,
+    ) -> _S:
         """Replace the state by an explicit one (copied): N species codes, N x D positions
         (cm) and N x D velocities (cm/s), at step `step`."""
         codes = np.ascontiguousarray(species, dtype=np.uint8).reshape(-1)
@@ -442,62 +460,62 @@ class Simulation:
         )
         return self
 
-    def step(self, steps=1):
+    def step(self, steps: int = 1) -> None:
         """Advance `steps` time steps."""
         if steps < 0:
             raise ValueError("steps must not be negative")
         self._call(_lib.shaketray_step, steps)
 
     @property
-    def info(self):
+    def info(self) -> Dict[str, Any]:
         """What the system is and where it stands (shaketray_info), as a dict: dimension,
         ready, capacity, particles, large, small, step, time (s), meter_samples."""
         return _as_dict(self._info())
 
     @property
-    def dimension(self):
-        return self._info().dimension
+    def dimension(self) -> int:
+        return int(self._info().dimension)
 
     @property
-    def capacity(self):
-        return self._info().capacity
+    def capacity(self) -> int:
+        return int(self._info().capacity)
 
-    def __len__(self):
-        return self._info().particles
+    def __len__(self) -> int:
+        return int(self._info().particles)
 
     @property
-    def n_particles(self):
+    def n_particles(self) -> int:
         return len(self)
 
     @property
-    def step_count(self):
-        return self._info().step
+    def step_count(self) -> int:
+        return int(self._info().step)
 
     @property
-    def time(self):
+    def time(self) -> float:
         """Simulated time, s."""
-        return self._info().time
+        return float(self._info().time)
 
     @property
-    def ready(self):
-        return self._info().ready
+    def ready(self) -> bool:
+        return bool(self._info().ready)
 
     @property
-    def params(self):
+    def params(self) -> Params:
         """A copy of the system's parameters."""
         p = Params()
         self._call(_lib.shaketray_get_params, byref(p))
         return p
 
     @property
-    def counters(self):
+    def counters(self) -> Dict[str, Any]:
         """Work counters, as a dict."""
         c = _Counters()
         self._call(_lib.shaketray_get_counters, byref(c))
         return _as_dict(c)
 
     @property
-    def profile(self):
+    def profile(self) -> Dict[str, Any]:
         """Where the time went since the state was set (shaketray_profile), as a dict of
         seconds per phase (neighbour_seconds, force_seconds, integration_seconds, ...) and
         counts (steps, order_parameter_calls). All times are 0 where the library has no
@@ -506,7 +524,7 @@ class Simulation:
         self._call(_lib.shaketray_get_profile, byref(t))
         return _as_dict(t)
 
-    def _copy(self, fn, dtype, ctype):
+    def _copy(self, fn: Callable[..., int], dtype: Any, ctype: Any) -> npt.NDArray[Any]:
         handle = self._live()
         needed = c_size_t()
         _check(fn(handle, None, 0, byref(needed)), handle)
@@ -515,80 +533,80 @@ class Simulation:
         return out
 
     @property
-    def positions(self):
+    def positions(self) -> npt.NDArray[np.float64]:
         """Positions in [0, W), cm: a new numpy array of shape (N, D)."""
         return self._copy(_lib.shaketray_copy_positions, np.float64, c_double).reshape(
             -1, self.dimension
         )
 
     @property
-    def velocities(self):
+    def velocities(self) -> npt.NDArray[np.float64]:
         """Velocities, cm/s: a new numpy array of shape (N, D)."""
         return self._copy(_lib.shaketray_copy_velocities, np.float64, c_double).reshape(
             -1, self.dimension
         )
 
     @property
-    def species(self):
+    def species(self) -> npt.NDArray[np.uint8]:
         """Species codes (LARGE = 0, SMALL = 1): a new numpy uint8 array of shape (N,)."""
         return self._copy(_lib.shaketray_copy_species, np.uint8, c_uint8)
 
     # -- observables ----------------------------------------------------------------------
 
-    def order_parameter(self, m=40):
+    def order_parameter(self, m: int = 40) -> float:
         """Phi (Eq. 7) on an m x m grid (2D)."""
         out = c_double()
         self._call(_lib.shaketray_order_parameter, m, byref(out))
-        return out.value
+        return float(out.value)
 
-    def large_spacing(self):
+    def large_spacing(self) -> float:
         """Current L spacing along the line, cm (1D)."""
-        return self._get(_lib.shaketray_large_spacing, c_double)
+        return float(self._get(_lib.shaketray_large_spacing, c_double))
 
-    def mean_large_spacing(self):
+    def mean_large_spacing(self) -> float:
         """x_ave^L over the window [meter_start, meter_end] so far, cm (1D)."""
-        return self._get(_lib.shaketray_mean_large_spacing, c_double)
+        return float(self._get(_lib.shaketray_mean_large_spacing, c_double))
 
-    def msd(self):
+    def msd(self) -> float:
         """MSD of the L particles over the window so far, cm^2 (1D)."""
-        return self._get(_lib.shaketray_msd, c_double)
+        return float(self._get(_lib.shaketray_msd, c_double))
 
     @property
-    def meter_samples(self):
+    def meter_samples(self) -> int:
         """States the 1D meter has sampled (0 in 2D)."""
-        return self._info().meter_samples
+        return int(self._info().meter_samples)
 
     @property
-    def state_hash(self):
+    def state_hash(self) -> int:
         """The 64-bit state hash (equal to the Rust kernel's and the C library's)."""
-        return self._get(_lib.shaketray_state_hash, c_uint64)
+        return int(self._get(_lib.shaketray_state_hash, c_uint64))
 
     # -- snapshots ------------------------------------------------------------------------
 
-    def snapshot(self):
+    def snapshot(self) -> bytes:
         """The whole state as bytes (restore with restore() or Simulation.from_snapshot)."""
         return self._copy(_lib.shaketray_snapshot_write, np.uint8, c_uint8).tobytes()
 
-    def restore(self, data):
+    def restore(self: _S, data: bytes) -> _S:
         """Replace the state by a snapshot; a refused one changes nothing."""
         buf = np.frombuffer(bytes(data), dtype=np.uint8)
         self._call(_lib.shaketray_snapshot_restore, buf.ctypes.data_as(POINTER(c_uint8)), buf.size)
         return self
 
-    def meter_state(self):
+    def meter_state(self) -> bytes:
         """The 1D meter's running sums as bytes: saved with a snapshot of the same step,
         they let a run stopped inside the window [tau, T] continue bit-exactly (restore
         the snapshot, then restore_meter())."""
         return self._copy(_lib.shaketray_meter_write, np.uint8, c_uint8).tobytes()
 
-    def restore_meter(self, data):
+    def restore_meter(self: _S, data: bytes) -> _S:
         """Replace the 1D meter's running sums by saved ones that continue this state
         (same window, saved at this step); a refused state changes nothing."""
         buf = np.frombuffer(bytes(data), dtype=np.uint8)
         self._call(_lib.shaketray_meter_restore, buf.ctypes.data_as(POINTER(c_uint8)), buf.size)
         return self
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         if self._handle is None:
             return "<Simulation closed>"
         return (
