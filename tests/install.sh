@@ -254,6 +254,7 @@ PY
     [ "$found" = 'typed_use.py:5: error: Incompatible types in assignment (expression has type "float", variable has type "str")  [assignment]
 Found 1 error in 1 file (checked 1 source file)' ] || { echo "$found"; fail "mypy did not see the hints"; }
     echo "mypy --strict -p shaketray: no issues; a float used as a str: the one error"
+    clean_build
 }
 
 for part in "${parts[@]}"; do
