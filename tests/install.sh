@@ -244,7 +244,7 @@ PY
     cat >"$work/typed_use.py" <<'PY'
 import shaketray
 
-sim = shaketray.Simulation(area_fractions=(0.30, 0.25), seed=1)
+sim = shaketray.Simulation().set_area_fractions(0.30, 0.25, seed=1)
 state_hash: int = sim.state_hash
 time: str = sim.time
 PY
