@@ -31,10 +31,10 @@ if [[ ${1:-} == publish ]]; then
         "$SHAKETRAY" merge --out "docs/data/$name" "$OUT_ROOT/$name"
         rm -rf "docs/data/$name/timing" "docs/data/$name/checkpoints"
     done
-    for name in fig2-w40-t200 fig3-w40-t200; do
-        [[ -d docs/data/$name ]] || continue
-        "$SHAKETRAY" plot map "docs/data/$name" --format png --out "docs/img/$name"
-    done
+    [[ -d docs/data/fig2-w40-t200 ]] && "$SHAKETRAY" plot map docs/data/fig2-w40-t200 \
+        --regions --format png --out docs/img/fig2-w40-t200
+    [[ -d docs/data/fig3-w40-t200 ]] && "$SHAKETRAY" plot map docs/data/fig3-w40-t200 \
+        --format png --out docs/img/fig3-w40-t200
     exit 0
 fi
 

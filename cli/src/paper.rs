@@ -237,18 +237,21 @@ pub fn command(a: &PaperArgs) -> Result<(), Failure> {
                 files.extend(fig.save(&a.out.join("fig1"), &a.format)?);
             }
             Preset::Fig2 | Preset::Fig3 => {
-                files.extend(map(&dir, None, &a.out.join(&name), &a.format)?);
+                let regions = matches!(preset, Preset::Fig2);
+                files.extend(map(&dir, None, regions, &a.out.join(&name), &a.format)?);
             }
             Preset::Fig6 => {
                 files.extend(map(
                     &dir,
                     Some(Value::XAve),
+                    false,
                     &a.out.join("fig6_x_ave"),
                     &a.format,
                 )?);
                 files.extend(map(
                     &dir,
                     Some(Value::Msd),
+                    false,
                     &a.out.join("fig6_msd"),
                     &a.format,
                 )?);
@@ -312,9 +315,11 @@ fn rel(root: &Path, p: &Path) -> String {
         .into_owned()
 }
 
+/// A sweep's map; `regions`: with the paper's Fig. 2 regions outlined.
 fn map(
     dir: &Path,
     value: Option<Value>,
+    regions: bool,
     out: &Path,
     formats: &[Format],
 ) -> Result<Vec<PathBuf>, Failure> {
@@ -325,6 +330,7 @@ fn map(
         out: None,
         format: formats.to_vec(),
         title: None,
+        regions,
     })?;
     fig.save(out, formats)
 }

@@ -90,6 +90,20 @@ pub struct HeatMap {
     /// Colour-bar value drawn as a line (x_ave^L = 1), if any.
     pub mark: Option<f64>,
     pub note: String,
+    /// Regions drawn as outlines over the cells (the paper's Fig. 2 regions).
+    pub outlines: Vec<Outline>,
+}
+
+/// A set of cells outlined on a heat map, labelled in its corner and in a legend.
+#[derive(Clone, Debug)]
+pub struct Outline {
+    /// Short, in the region's corner ("(a)").
+    pub label: String,
+    /// A line of the legend ("(a) no stripes, Φ ≈ 0").
+    pub legend: String,
+    pub colour: (u8, u8, u8),
+    /// (x index, y index) of the cells inside.
+    pub cells: Vec<(usize, usize)>,
 }
 
 #[derive(Clone, Debug)]
@@ -482,6 +496,88 @@ fn draw_heat_map<DB: DrawingBackend>(
             ));
             main.draw_text(&text, &style, at).map_err(plot_err)?;
         }
+    }
+    // Each outline is the cell sides between a cell inside and one outside, drawn a few
+    // pixels inside the region (more for each later region), so that regions sharing a
+    // side stay apart.
+    for (k, o) in h.outlines.iter().enumerate() {
+        let colour = RGBColor(o.colour.0, o.colour.1, o.colour.2);
+        let inset = 2 + 3 * k as i32;
+        let inside =
+            |i: i64, j: i64| i >= 0 && j >= 0 && o.cells.contains(&(i as usize, j as usize));
+        let corner = |i: usize, j: usize| {
+            chart.backend_coord(&(SegmentValue::Exact(i as i32), SegmentValue::Exact(j as i32)))
+        };
+        // How far a side's end moves along the side: back at a convex corner (the other
+        // side there is drawn too), on at a concave one (the diagonal cell is inside).
+        let end_shift = |perpendicular_inside: bool, diagonal_inside: bool| {
+            if !perpendicular_inside {
+                -inset
+            } else if diagonal_inside {
+                inset
+            } else {
+                0
+            }
+        };
+        for &(i, j) in &o.cells {
+            let (ii, jj) = (i as i64, j as i64);
+            // (x0, y0) is the cell's bottom left in pixels, (x1, y1) its top right (y grows
+            // downwards).
+            let ((x0, y0), (x1, y1)) = (corner(i, j), corner(i + 1, j + 1));
+            for dx in [-1i64, 1] {
+                if !inside(ii + dx, jj) {
+                    let x = if dx < 0 { x0 + inset } else { x1 - inset };
+                    let bottom = end_shift(inside(ii, jj - 1), inside(ii + dx, jj - 1));
+                    let top = end_shift(inside(ii, jj + 1), inside(ii + dx, jj + 1));
+                    let line = PathElement::new(
+                        vec![(x, y0 + bottom), (x, y1 - top)],
+                        colour.stroke_width(2),
+                    );
+                    main.draw(&line).map_err(plot_err)?;
+                }
+            }
+            for dy in [-1i64, 1] {
+                if !inside(ii, jj + dy) {
+                    let y = if dy < 0 { y0 - inset } else { y1 + inset };
+                    let left = end_shift(inside(ii - 1, jj), inside(ii - 1, jj + dy));
+                    let right = end_shift(inside(ii + 1, jj), inside(ii + 1, jj + dy));
+                    let line = PathElement::new(
+                        vec![(x0 - left, y), (x1 + right, y)],
+                        colour.stroke_width(2),
+                    );
+                    main.draw(&line).map_err(plot_err)?;
+                }
+            }
+        }
+        // The label in the top left corner of the region's top left cell.
+        if let Some(&(i, j)) = o.cells.iter().min_by_key(|&&(i, j)| (i, usize::MAX - j)) {
+            let (x, y) = corner(i, j + 1);
+            let style = font(13.0)
+                .color(&colour)
+                .pos(Pos::new(HPos::Left, VPos::Top));
+            main.draw_text(&o.label, &style, (x + inset + 2, y + inset + 1))
+                .map_err(plot_err)?;
+        }
+    }
+    if !h.outlines.is_empty() {
+        // The legend in the plot's top right corner (the empty corner of the Fig. 2 grid).
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        let x = xr.end - 200;
+        for (k, o) in h.outlines.iter().enumerate() {
+            let colour = RGBColor(o.colour.0, o.colour.1, o.colour.2);
+            let style = font(13.0)
+                .color(&colour)
+                .pos(Pos::new(HPos::Left, VPos::Top));
+            main.draw_text(&o.legend, &style, (x, yr.start + 6 + 18 * k as i32))
+                .map_err(plot_err)?;
+        }
+        let style = font(12.0).pos(Pos::new(HPos::Left, VPos::Top));
+        main.draw_text(
+            "the paper's regions",
+            &style,
+            (x, yr.start + 10 + 18 * h.outlines.len() as i32),
+        )
+        .map_err(plot_err)?;
     }
     if !h.note.is_empty() {
         main.draw_text(

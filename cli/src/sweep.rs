@@ -30,7 +30,7 @@ use shaketray_kernel::Error as KernelError;
 
 use crate::checkpoint::{self, Checkpoint, SeriesMark};
 use crate::files::{create_dir, json_bytes, read_json, write_atomic, write_json};
-use crate::plot::{Axis, Cell, Figure, Format, HeatMap};
+use crate::plot::{Axis, Cell, Figure, Format, HeatMap, Outline};
 use crate::progress::{clock, Style};
 use crate::run::{snapshot_csv, CountsJson, ModelArgs, Results};
 use crate::setup::{axis_label, Setup, AXES};
@@ -1269,6 +1269,82 @@ pub struct MapArgs {
     /// Title [default: from the grid]
     #[arg(long)]
     pub title: Option<String>,
+    /// Outline the paper's Fig. 2 regions (a)-(d) (MODEL.md section 7); needs the axes
+    /// rho_l and rho_s
+    #[arg(long)]
+    pub regions: bool,
+}
+
+/// A region of the paper's Fig. 2 (MODEL.md section 7): label, what the paper reports there,
+/// outline colour, and the test on (rho_L, rho_S).
+type Region = (
+    &'static str,
+    &'static str,
+    (u8, u8, u8),
+    fn(f64, f64) -> bool,
+);
+
+/// The paper's four regions of Fig. 2. scripts/regions.py states the same four, to
+/// tabulate a sweep's results.csv against them.
+const PAPER_REGIONS: [Region; 4] = {
+    const E: f64 = 1e-9;
+    [
+        ("(a)", "no stripes, Φ_av ≈ 0", (255, 127, 14), |l, s| {
+            l <= 0.1 + E || s <= 0.1 + E
+        }),
+        (
+            "(b)",
+            "perpendicular, Φ_av ≈ -1",
+            (214, 39, 40),
+            |l, s| l >= 0.15 - E && s >= 0.45 - E,
+        ),
+        ("(c)", "parallel, Φ_av ≈ +1", (227, 119, 194), |l, s| {
+            l + s <= 0.55 + E
+                && (0.15 - E..=0.40 + E).contains(&l)
+                && (0.15 - E..=0.35 + E).contains(&s)
+        }),
+        ("(d)", "crossed, Φ_av ≈ 0", (23, 190, 207), |l, s| {
+            (0.55 - E..=0.85 + E).contains(&(l + s)) && (0.20 - E..=0.40 + E).contains(&s)
+        }),
+    ]
+};
+
+/// The outlines of the paper's regions on a map with axes x = rho_l, y = rho_s: every grid
+/// cell inside each (the grid's own points only: `--max-rho-sum` cells stay out).
+fn paper_outlines(
+    xa: &AxisValues,
+    ya: &AxisValues,
+    points: &[Vec<f64>],
+    dims: (usize, usize),
+) -> Result<Vec<Outline>, Failure> {
+    if xa.name != "rho_l" || ya.name != "rho_s" {
+        return Err(Failure::Usage(format!(
+            "--regions needs a map of rho_s over rho_l; this one is {} over {}",
+            ya.name, xa.name
+        )));
+    }
+    Ok(PAPER_REGIONS
+        .iter()
+        .map(|(label, paper, colour, inside)| {
+            let mut cells: Vec<(usize, usize)> = points
+                .iter()
+                .filter(|p| inside(p[dims.0], p[dims.1]))
+                .filter_map(|p| {
+                    let i = xa.values.iter().position(|v| *v == p[dims.0])?;
+                    let j = ya.values.iter().position(|v| *v == p[dims.1])?;
+                    Some((i, j))
+                })
+                .collect();
+            cells.sort_unstable();
+            cells.dedup();
+            Outline {
+                label: label.to_string(),
+                legend: format!("{label} {paper}"),
+                colour: *colour,
+                cells,
+            }
+        })
+        .collect())
 }
 
 pub fn map_command(a: &MapArgs) -> Result<(), Failure> {
@@ -1422,6 +1498,11 @@ pub fn map_figure(a: &MapArgs) -> Result<(Figure, Value), Failure> {
             "; grey: the block state does not fit (N_L D_L + N_S D_S > W)"
         }
     );
+    let outlines = if a.regions {
+        paper_outlines(xa, ya, &spec.points, (dims[0], dims[1]))?
+    } else {
+        Vec::new()
+    };
     let axis = |a: &AxisValues| Axis {
         label: axis_label(&a.name),
         values: a.values.clone(),
@@ -1437,6 +1518,7 @@ pub fn map_figure(a: &MapArgs) -> Result<(Figure, Value), Failure> {
             range,
             mark: (value == Value::XAve).then_some(1.0),
             note,
+            outlines,
         }),
         value,
     ))
@@ -1527,6 +1609,47 @@ pub fn states_figure(dir: &Path, columns: usize) -> Result<Figure, Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn paper_regions_cover_the_fig2_points_the_paper_names() {
+        let mut base = Setup::paper(2);
+        let spec = preset(Preset::Fig2, &mut base);
+        let axis = |name: &str, k: usize| {
+            let mut values: Vec<f64> = spec.points.iter().map(|p| p[k]).collect();
+            values.sort_by(f64::total_cmp);
+            values.dedup();
+            AxisValues {
+                name: name.into(),
+                values,
+            }
+        };
+        let (xa, ya) = (axis("rho_l", 0), axis("rho_s", 1));
+        let outlines = paper_outlines(&xa, &ya, &spec.points, (0, 1)).unwrap();
+        // Counted from MODEL.md section 7's inequalities over the 136 points.
+        let counts: Vec<usize> = outlines.iter().map(|o| o.cells.len()).collect();
+        assert_eq!(counts, [58, 21, 20, 35]);
+        // The paper's (c) and (d) share the diagonal rho_L + rho_S = 0.55, where its default
+        // case (0.30, 0.25) lies; inside, each point is in one region.
+        let cell = |l: f64, s: f64| {
+            let i = xa.values.iter().position(|v| (v - l).abs() < 1e-9).unwrap();
+            let j = ya.values.iter().position(|v| (v - s).abs() < 1e-9).unwrap();
+            (i, j)
+        };
+        let holding = |c| -> Vec<&str> {
+            outlines
+                .iter()
+                .filter(|o| o.cells.contains(&c))
+                .map(|o| o.label.as_str())
+                .collect()
+        };
+        assert_eq!(holding(cell(0.30, 0.25)), ["(c)", "(d)"]);
+        assert_eq!(holding(cell(0.25, 0.25)), ["(c)"]);
+        assert_eq!(holding(cell(0.40, 0.40)), ["(d)"]);
+        assert_eq!(holding(cell(0.30, 0.55)), ["(b)"]);
+        assert_eq!(holding(cell(0.10, 0.65)), ["(a)"]);
+        // On any other map the outlines are refused, not drawn in the wrong place.
+        assert!(paper_outlines(&ya, &xa, &spec.points, (1, 0)).is_err());
+    }
 
     #[test]
     fn axis_values_parse_to_clean_numbers() {
