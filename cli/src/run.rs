@@ -201,7 +201,7 @@ pub struct RunArgs {
     /// Ctrl-C always saves one there and stops (exit 143 or 130)
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
     pub checkpoint_every: f64,
-    /// Also save a checkpoint at the first sample or snapshot (in the 1D window: any step)
+    /// Also save a checkpoint at the first sample or snapshot
     /// at least N steps after the previous one (deterministic; for tests)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub checkpoint_every_steps: Option<u64>,
@@ -495,6 +495,7 @@ pub struct TimingJson {
 impl From<Timing> for TimingJson {
     fn from(t: Timing) -> Self {
         let p = t.phases;
+        // p.total() holds the 1D meter's sampling inside the steps, shown in meter_s.
         let known = t.placement_s + p.total() + t.phi_s + t.meter_s + t.output_s + t.checkpoint_s;
         TimingJson {
             placement_s: t.placement_s,
@@ -502,7 +503,7 @@ impl From<Timing> for TimingJson {
             force_s: p.forces,
             integration_s: p.integration,
             phi_s: t.phi_s,
-            meter_s: t.meter_s,
+            meter_s: t.meter_s + p.sampling,
             output_s: t.output_s,
             checkpoint_s: t.checkpoint_s,
             other_s: (t.wall_s - known).max(0.0),

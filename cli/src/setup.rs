@@ -3,7 +3,7 @@
 //! one per grid point by overriding named fields of a base setup.
 
 use serde::{Deserialize, Serialize};
-use shaketray_kernel::{Counts, Params, SpeciesParams};
+use shaketray_kernel::{Counts, Params, Settings, SpeciesParams};
 
 use crate::Failure;
 
@@ -67,6 +67,8 @@ impl Setup {
         };
         let [l, s] = p.species;
         let two_d = dimension != 1;
+        // The paper's window [tau, T] = [100, 200] s; its T is also the run length.
+        let window = Settings::default();
         Setup {
             dimension: if two_d { 2 } else { 1 },
             w: p.box_size,
@@ -88,10 +90,10 @@ impl Setup {
             n_l: (!two_d).then_some(6),
             n_s: (!two_d).then_some(10),
             seed: 1,
-            t_end: 200.0,
+            t_end: window.meter_end,
             sample_every: 0.05,
             average_over: 20.0 / p.frequency,
-            tau: 100.0,
+            tau: window.meter_start,
             cells: 40,
         }
     }
@@ -166,14 +168,10 @@ impl Setup {
         if !(self.average_over.is_finite() && self.average_over > 0.0) {
             return Err(bad("--average-over", self.average_over));
         }
-        // tau only defines the 1D window.
-        if self.dimension == 1
-            && !(self.tau.is_finite() && self.tau >= 0.0 && self.tau <= self.t_end)
-        {
-            return Err(Failure::Usage(format!(
-                "--tau = {} must lie in [0, T = {}]",
-                self.tau, self.t_end
-            )));
+        // tau only defines the 1D window, checked as the kernel checks every window.
+        if self.dimension == 1 {
+            Settings::check_window(self.tau, self.t_end)
+                .map_err(|e| Failure::Usage(format!("--tau and --t-end: {e}")))?;
         }
         if self.cells == 0 {
             return Err(Failure::Usage("--cells must be at least 1".into()));
@@ -185,6 +183,16 @@ impl Setup {
             )));
         }
         Ok(())
+    }
+
+    /// The kernel's settings of this run: the 1D window [tau, T] and the defaults of the
+    /// rest (automatic skin, overlap limit 0.9, the placement's tolerance and iterations).
+    pub fn settings(&self) -> Settings {
+        Settings {
+            meter_start: self.tau,
+            meter_end: self.t_end,
+            ..Settings::default()
+        }
     }
 
     /// Steps of the run: round(T / dt).

@@ -11,9 +11,10 @@
 
 use std::time::Instant;
 
+use shaketray_kernel::tiers::{FLAT_2D, HUGE_1D, HUGE_2D, LINE_1D, MAX_PARTICLES, METER_CAPACITY};
 use shaketray_kernel::{
-    AgglutinationMeter, Counters, Counts, ExplicitState, Params, PhaseTimes, PlacementOptions,
-    PlacementReport, Species, Stopwatch, System,
+    AgglutinationMeter, Clock, Counters, Counts, Error, ExplicitState, Params, PhaseTimes,
+    PlacementReport, Species, Stopwatch, System, Tier,
 };
 
 use crate::setup::Setup;
@@ -263,17 +264,35 @@ pub fn simulate_plan(
         plan,
         from,
     };
-    if setup.dimension == 2 {
-        if total <= 8192 {
-            run_2d::<8192, 8192, 65536>(run, observer)
-        } else {
-            run_2d::<65536, 65536, 524288>(run, observer)
+    // The kernel's capacity tiers (the C ABI's too).
+    match tier_for(setup, total)? {
+        Tier::Flat2D => {
+            run_2d::<{ FLAT_2D.particles }, { FLAT_2D.cells }, { FLAT_2D.pairs }>(run, observer)
         }
-    } else if total <= 256 && counts.large <= 64 {
-        run_1d::<256, 256, 2048, 64>(run, observer)
-    } else {
-        run_1d::<4096, 4096, 32768, 4096>(run, observer)
+        Tier::Huge2D => {
+            run_2d::<{ HUGE_2D.particles }, { HUGE_2D.cells }, { HUGE_2D.pairs }>(run, observer)
+        }
+        Tier::Line1D => {
+            run_1d::<{ LINE_1D.particles }, { LINE_1D.cells }, { LINE_1D.pairs }, METER_CAPACITY>(
+                run, observer,
+            )
+        }
+        Tier::Huge1D => {
+            run_1d::<{ HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs }, METER_CAPACITY>(
+                run, observer,
+            )
+        }
     }
+}
+
+/// The smallest of the kernel's tiers that holds `total` particles of `setup`'s dimension.
+fn tier_for(setup: &Setup, total: usize) -> Result<Tier, Failure> {
+    Tier::smallest(setup.dimension as usize, total).ok_or(Failure::Kernel(
+        Error::CapacityExceeded {
+            requested: total,
+            capacity: MAX_PARTICLES,
+        },
+    ))
 }
 
 /// The state a run of `setup` starts from (the 2D placement, the 1D block), or, given a
@@ -294,24 +313,27 @@ pub fn state_of(setup: &Setup, snapshot: Option<&[u8]>) -> Result<(u64, Vec<Part
                 .restore_snapshot(bytes)
                 .map_err(|e| Failure::Io(format!("the checkpoint's kernel snapshot: {e}")))?,
             None if D == 2 => {
-                sys.init_random(params, counts, setup.seed, &PlacementOptions::default())
+                sys.init_random(params, counts, setup.seed, &setup.settings().placement)
                     .map_err(Failure::Kernel)?;
             }
             None => sys.init_block(params, counts).map_err(Failure::Kernel)?,
         }
         Ok((sys.step_count(), particles_of(&*sys)))
     }
-    let total = counts.total();
-    if setup.dimension == 2 {
-        if total <= 8192 {
-            get::<2, 8192, 8192, 65536>(setup, &params, counts, snapshot)
-        } else {
-            get::<2, 65536, 65536, 524288>(setup, &params, counts, snapshot)
+    let (p, c, s) = (&params, counts, snapshot);
+    match tier_for(setup, counts.total())? {
+        Tier::Flat2D => {
+            get::<2, { FLAT_2D.particles }, { FLAT_2D.cells }, { FLAT_2D.pairs }>(setup, p, c, s)
         }
-    } else if total <= 256 {
-        get::<1, 256, 256, 2048>(setup, &params, counts, snapshot)
-    } else {
-        get::<1, 4096, 4096, 32768>(setup, &params, counts, snapshot)
+        Tier::Huge2D => {
+            get::<2, { HUGE_2D.particles }, { HUGE_2D.cells }, { HUGE_2D.pairs }>(setup, p, c, s)
+        }
+        Tier::Line1D => {
+            get::<1, { LINE_1D.particles }, { LINE_1D.cells }, { LINE_1D.pairs }>(setup, p, c, s)
+        }
+        Tier::Huge1D => {
+            get::<1, { HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs }>(setup, p, c, s)
+        }
     }
 }
 
@@ -597,9 +619,14 @@ trait Observation<const D: usize> {
     ) -> Result<(), Failure>;
     /// State of its own for a checkpoint.
     fn saved_state(&self) -> Result<Vec<u8>, Failure>;
-    /// The step to run to from `n`.
-    fn next(&self, lp: &RunLoop, n: u64) -> u64 {
-        lp.next_event(n)
+    /// Step `sys` by `steps`, timed by `clock`.
+    fn advance<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        sys: &mut System<D, N, G, P>,
+        steps: u64,
+        clock: &mut impl Clock,
+    ) -> Result<(), Error> {
+        sys.step_timed(steps, clock)
     }
 }
 
@@ -642,6 +669,9 @@ struct Line<const L: usize> {
     meter: AgglutinationMeter<L>,
     large: usize,
     seconds: f64,
+    /// Whether the meter has seen the run's first state (the kernel's 1D driver samples
+    /// every later one as it steps).
+    sampled_first: bool,
 }
 
 impl<const L: usize> Observation<1> for Line<L> {
@@ -655,9 +685,12 @@ impl<const L: usize> Observation<1> for Line<L> {
         if self.large < 2 {
             return Ok(());
         }
-        let started = Instant::now();
-        self.meter.sample(&*sys).map_err(Failure::Kernel)?;
-        self.seconds += since(started);
+        if !self.sampled_first {
+            let started = Instant::now();
+            self.meter.sample(&*sys).map_err(Failure::Kernel)?;
+            self.seconds += since(started);
+            self.sampled_first = true;
+        }
         if lp.is_sample(n) {
             let started = Instant::now();
             let spacing = sys.large_spacing().map_err(Failure::Kernel)?;
@@ -679,14 +712,17 @@ impl<const L: usize> Observation<1> for Line<L> {
         Ok(state)
     }
 
-    fn next(&self, lp: &RunLoop, n: u64) -> u64 {
-        // Inside the window the meter needs every step.
-        let (window_start, _) = self.meter.window_steps();
-        if n + 1 >= window_start {
-            n + 1
-        } else {
-            lp.next_event(n).min(window_start)
+    fn advance<const N: usize, const G: usize, const P: usize>(
+        &mut self,
+        sys: &mut System<1, N, G, P>,
+        steps: u64,
+        clock: &mut impl Clock,
+    ) -> Result<(), Error> {
+        if self.large < 2 {
+            return sys.step_timed(steps, clock);
         }
+        // The kernel's 1D driver: the meter samples every step in the fused loop.
+        sys.step_with_meter(steps, &mut self.meter, clock)
     }
 }
 
@@ -739,9 +775,9 @@ fn drive<const D: usize, const N: usize, const G: usize, const P: usize>(
             output.inner.checkpoint(&saved)?;
             timing.checkpoint_s += since(started);
         }
-        let next = what.next(lp, n);
+        let next = lp.next_event(n);
         let mut stopwatch = Stopwatch::start(clock, &mut timing.phases);
-        sys.step_timed(next - n, &mut stopwatch)
+        what.advance(sys, next - n, &mut stopwatch)
             .map_err(Failure::Kernel)?;
         n = next;
     };
@@ -790,7 +826,7 @@ fn run_2d<const N: usize, const G: usize, const P: usize>(
                     run.params,
                     run.counts,
                     setup.seed,
-                    &PlacementOptions::default(),
+                    &setup.settings().placement,
                 )
                 .map_err(Failure::Kernel)?;
             observer.placed(run.counts, Some(&report));
@@ -857,7 +893,8 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
                     .map_err(Failure::Kernel)?,
             }
             observer.placed(counts, None);
-            AgglutinationMeter::<L>::new(setup.tau, setup.t_end, setup.dt)
+            let settings = setup.settings();
+            AgglutinationMeter::<L>::new(settings.meter_start, settings.meter_end, setup.dt)
                 .map_err(Failure::Kernel)?
         }
     };
@@ -867,6 +904,7 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
         meter,
         large: counts.large,
         seconds: 0.0,
+        sampled_first: run.from.is_some(),
     };
     let n = drive(
         &mut *sys,
@@ -878,6 +916,7 @@ fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
         &mut line,
         &mut timing,
     )?;
+    // The samples' own time (the L spacing, the first state) beside the driver's.
     timing.meter_s = line.seconds;
     timing.wall_s = since(start);
     let meter = line.meter;
@@ -972,7 +1011,7 @@ mod tests {
         let c2 = s2.counts(&p2).unwrap();
         check_split::<2, 8192, 8192, 65536>(
             |sys| {
-                sys.init_random(&p2, c2, 1, &PlacementOptions::default())
+                sys.init_random(&p2, c2, 1, &shaketray_kernel::PlacementOptions::default())
                     .unwrap();
             },
             3000,
@@ -1074,9 +1113,12 @@ mod tests {
     #[test]
     fn a_run_continued_from_any_checkpoint_ends_as_the_whole_run() {
         check_resume(&tiny_2d(), &[0.0, 0.1, 0.3]);
+        // 1D: checkpoints at the samples (every 100 steps), before the window [1500, 2000]
+        // and inside it, where the kernel's driver samples the meter as it steps.
         let mut s = tiny_1d();
         s.t_end = 0.2;
-        s.tau = 0.1995;
+        s.tau = 0.15;
+        s.sample_every = 0.01;
         check_resume(&s, &[0.0, 0.1, 0.2]);
     }
 

@@ -92,7 +92,7 @@ pub struct SweepArgs {
     /// (exit 143 or 130). A rerun continues each point from its checkpoint
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
     pub checkpoint_every: f64,
-    /// Also save a point's checkpoint at the first sample (in the 1D window: any step) at
+    /// Also save a point's checkpoint at the first sample at
     /// least N steps after its previous one (deterministic; for tests)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub checkpoint_every_steps: Option<u64>,

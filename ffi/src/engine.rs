@@ -9,9 +9,10 @@
 
 use core::alloc::Layout;
 
+use shaketray_kernel::tiers::{FLAT_2D, HUGE_1D, HUGE_2D, LINE_1D};
 use shaketray_kernel::{
-    AgglutinationMeter, Counters, Counts, Error, ExplicitState, Params, PhaseTimes,
-    PlacementOptions, PlacementReport, Species, Stopwatch, System,
+    AgglutinationMeter, Clock, Counters, Counts, Error, ExplicitState, Params, PhaseTimes,
+    PlacementReport, Settings, Species, Stopwatch, System, Tier,
 };
 
 use crate::message::{fail, Failure, Message};
@@ -24,20 +25,15 @@ pub(crate) const MAGIC: u64 = 0x5348_414b_4554_5259;
 pub(crate) const DEAD: u64 = 0x4445_4144_2d2d_4844;
 
 /// Most L particles a 1D handle's agglutination meter holds (its reference offsets).
-pub(crate) const METER_CAPACITY: usize = 4096;
+pub(crate) use shaketray_kernel::tiers::METER_CAPACITY;
 
 /// The validated creation parameters, in kernel form, kept in the head.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Config {
     pub(crate) dimension: u32,
     pub(crate) params: Params,
-    /// tau and T of the 1D meter's window, s.
-    pub(crate) meter_start: f64,
-    pub(crate) meter_end: f64,
-    /// Neighbour skin, cm; 0 = the kernel's default.
-    pub(crate) skin: f64,
-    pub(crate) overlap_limit: f64,
-    pub(crate) placement: PlacementOptions,
+    /// The skin, overlap limit, placement options and 1D window (kernel `Settings`).
+    pub(crate) settings: Settings,
 }
 
 /// The part of every handle that does not depend on its tier.
@@ -62,8 +58,8 @@ pub(crate) struct Head {
 pub(crate) struct Profile {
     pub(crate) steps: u64,
     pub(crate) step: f64,
+    /// The kernel's phases; `sampling` is the 1D meter's.
     pub(crate) phases: PhaseTimes,
-    pub(crate) meter: f64,
     pub(crate) order_parameter_calls: u64,
     pub(crate) order_parameter: f64,
     pub(crate) placement: f64,
@@ -94,81 +90,56 @@ pub(crate) struct Handle<const D: usize, const N: usize, const G: usize, const P
     sys: System<D, N, G, P>,
 }
 
-// The tiers: the paper's grid (up to ~6,600 particles at W = 40) fits the small 2D tier
-// (1.2 MB); the large tiers hold 262,144 particles (37 MB in 2D, 29 MB in 1D; zeroed
-// pages cost nothing until touched). G = N (Phi needs 2 M^2 <= G: M <= 64 in the small
-// 2D tier), P = 8 N (the kernel recommends 6 N; the margin only costs untouched pages).
-type Flat2 = Handle<2, 8192, 8192, 65_536, NoMeter>;
-type Huge2 = Handle<2, 262_144, 262_144, 2_097_152, NoMeter>;
-type Line1 = Handle<1, 4096, 4096, 32_768, LineMeter>;
-type Huge1 = Handle<1, 262_144, 262_144, 2_097_152, LineMeter>;
+// The kernel's capacity tiers (`shaketray_kernel::tiers`, which the CLI uses too), each
+// with the handle's head and, in 1D, its meter.
+type Flat2 = Handle<2, { FLAT_2D.particles }, { FLAT_2D.cells }, { FLAT_2D.pairs }, NoMeter>;
+type Huge2 = Handle<2, { HUGE_2D.particles }, { HUGE_2D.cells }, { HUGE_2D.pairs }, NoMeter>;
+type Line1 = Handle<1, { LINE_1D.particles }, { LINE_1D.cells }, { LINE_1D.pairs }, LineMeter>;
+type Huge1 = Handle<1, { HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs }, LineMeter>;
 
-/// Largest particle count of any tier (both dimensions).
-pub(crate) const MAX_PARTICLES: usize = 262_144;
-
-/// The concrete handle types, one per capacity tier. The head stores the discriminant;
-/// every dispatch matches all of them, so no tier can fall through to another's layout.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u32)]
-pub(crate) enum TierId {
-    Flat2 = 1,
-    Huge2 = 2,
-    Line1 = 3,
-    Huge1 = 4,
-}
+pub(crate) use shaketray_kernel::tiers::MAX_PARTICLES;
 
 /// The tier a head's stored `tier` names, if any (a corrupt head may hold anything).
-fn tier_of(stored: u32) -> Option<&'static Tier> {
-    TIERS.iter().find(|t| t.id as u32 == stored)
+fn tier_of(stored: u32) -> Option<&'static TierLayout> {
+    TIERS.iter().find(|t| t.tier as u32 == stored)
 }
 
-/// One capacity tier.
-pub(crate) struct Tier {
-    pub(crate) id: TierId,
-    pub(crate) dimension: u32,
-    pub(crate) capacity: usize,
+/// One capacity tier and the memory of its handle.
+pub(crate) struct TierLayout {
+    pub(crate) tier: Tier,
     pub(crate) layout: Layout,
 }
 
-/// Smallest first within each dimension.
-pub(crate) const TIERS: [Tier; 4] = [
-    Tier {
-        id: TierId::Flat2,
-        dimension: 2,
-        capacity: Flat2::CAPACITY,
+/// In the order of `Tier::ALL` (the smallest first within each dimension).
+pub(crate) const TIERS: [TierLayout; 4] = [
+    TierLayout {
+        tier: Tier::Flat2D,
         layout: Layout::new::<Flat2>(),
     },
-    Tier {
-        id: TierId::Huge2,
-        dimension: 2,
-        capacity: Huge2::CAPACITY,
+    TierLayout {
+        tier: Tier::Huge2D,
         layout: Layout::new::<Huge2>(),
     },
-    Tier {
-        id: TierId::Line1,
-        dimension: 1,
-        capacity: Line1::CAPACITY,
+    TierLayout {
+        tier: Tier::Line1D,
         layout: Layout::new::<Line1>(),
     },
-    Tier {
-        id: TierId::Huge1,
-        dimension: 1,
-        capacity: Huge1::CAPACITY,
+    TierLayout {
+        tier: Tier::Huge1D,
         layout: Layout::new::<Huge1>(),
     },
 ];
 
 /// The smallest tier of `dimension` that holds `capacity` particles.
-pub(crate) fn pick_tier(dimension: u32, capacity: usize) -> Result<&'static Tier, Failure> {
+pub(crate) fn pick_tier(dimension: u32, capacity: usize) -> Result<&'static TierLayout, Failure> {
     if dimension != 1 && dimension != 2 {
         return Err(fail!(
             InvalidArgument,
             "dimension = {dimension}: shaketray simulates 1D and 2D systems"
         ));
     }
-    TIERS
-        .iter()
-        .find(|t| t.dimension == dimension && t.capacity >= capacity)
+    Tier::smallest(dimension as usize, capacity)
+        .and_then(|tier| TIERS.iter().find(|t| t.tier == tier))
         .ok_or_else(|| {
             fail!(
                 CapacityExceeded,
@@ -183,11 +154,16 @@ pub(crate) fn pick_tier(dimension: u32, capacity: usize) -> Result<&'static Tier
 /// # Safety
 /// `mem` is valid for writes of `tier.layout.size()` bytes, aligned to
 /// `tier.layout.align()`, and zeroed.
-pub(crate) unsafe fn place(tier: &Tier, mem: *mut u8, owned: bool, config: Config) -> *mut Head {
+pub(crate) unsafe fn place(
+    tier: &TierLayout,
+    mem: *mut u8,
+    owned: bool,
+    config: Config,
+) -> *mut Head {
     let head = mem as *mut Head;
     head.write(Head {
         magic: MAGIC,
-        tier: tier.id as u32,
+        tier: tier.tier as u32,
         owned,
         poisoned: false,
         config,
@@ -195,11 +171,11 @@ pub(crate) unsafe fn place(tier: &Tier, mem: *mut u8, owned: bool, config: Confi
         profile: Profile::default(),
         error: Message::new(),
     });
-    match tier.id {
-        TierId::Flat2 => Flat2::place_meter(mem),
-        TierId::Huge2 => Huge2::place_meter(mem),
-        TierId::Line1 => Line1::place_meter(mem),
-        TierId::Huge1 => Huge1::place_meter(mem),
+    match tier.tier {
+        Tier::Flat2D => Flat2::place_meter(mem),
+        Tier::Huge2D => Huge2::place_meter(mem),
+        Tier::Line1D => Line1::place_meter(mem),
+        Tier::Huge1D => Huge1::place_meter(mem),
     }
     head
 }
@@ -241,11 +217,11 @@ pub(crate) unsafe fn resolve<'a>(head: *mut Head) -> Result<&'a mut dyn Engine, 
             (*head).tier
         ));
     };
-    Ok(match tier.id {
-        TierId::Flat2 => &mut *(head as *mut Flat2),
-        TierId::Huge2 => &mut *(head as *mut Huge2),
-        TierId::Line1 => &mut *(head as *mut Line1),
-        TierId::Huge1 => &mut *(head as *mut Huge1),
+    Ok(match tier.tier {
+        Tier::Flat2D => &mut *(head as *mut Flat2),
+        Tier::Huge2D => &mut *(head as *mut Huge2),
+        Tier::Line1D => &mut *(head as *mut Line1),
+        Tier::Huge1D => &mut *(head as *mut Huge1),
     })
 }
 
@@ -338,8 +314,6 @@ pub(crate) trait Engine {
 impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>>
     Handle<D, N, G, P, M>
 {
-    const CAPACITY: usize = N;
-
     unsafe fn place_meter(mem: *mut u8) {
         let h = mem as *mut Self;
         core::ptr::addr_of_mut!((*h).meter).write(M::off());
@@ -363,16 +337,17 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
         // The handle's own settings, the same at every call: they change no result, and
         // once set they are not set again (a new skin would drop the neighbour list of a
         // state that a refused call keeps).
-        if self.sys.neighbour_skin_setting() != cfg.skin {
-            self.sys.set_neighbour_skin(cfg.skin)?;
+        let settings = cfg.settings;
+        if self.sys.neighbour_skin_setting() != settings.neighbour_skin {
+            self.sys.set_neighbour_skin(settings.neighbour_skin)?;
         }
-        if self.sys.overlap_limit() != cfg.overlap_limit {
-            self.sys.set_overlap_limit(cfg.overlap_limit)?;
+        if self.sys.overlap_limit() != settings.overlap_limit {
+            self.sys.set_overlap_limit(settings.overlap_limit)?;
         }
         let placed = match *init {
             Init::Random { counts, seed } => self
                 .sys
-                .init_random(&cfg.params, counts, seed, &cfg.placement)
+                .init_random(&cfg.params, counts, seed, &settings.placement)
                 .map(Some),
             Init::Block { counts } => self.sys.init_block(&cfg.params, counts).map(|()| None),
             Init::Explicit {
@@ -418,30 +393,12 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
         }
     }
 
-    /// The steps, timed by phase into the profile.
+    /// The steps (with the 1D meter, the kernel's 1D driver), timed by phase into the
+    /// profile.
     fn step_timed(&mut self, steps: u64) -> Result<(), Error> {
         let Handle { head, meter, sys } = self;
-        let Profile {
-            phases,
-            meter: meter_time,
-            ..
-        } = &mut head.profile;
-        let mut clock = Stopwatch::start(now, phases);
-        // Zero steps too answer NotReady on a stopped system, as the kernel does.
-        if !meter.samples_each_step() || !sys.is_ready() {
-            return sys.step_timed(steps, &mut clock);
-        }
-        // Refused before any step, as the kernel refuses it.
-        if sys.step_count().checked_add(steps).is_none() {
-            return sys.step_timed(steps, &mut clock);
-        }
-        for _ in 0..steps {
-            sys.step_timed(1, &mut clock)?;
-            let t = now();
-            meter.sample(sys)?;
-            *meter_time += now() - t;
-        }
-        Ok(())
+        let mut clock = Stopwatch::start(now, &mut head.profile.phases);
+        meter.step(sys, steps, &mut clock)
     }
 }
 
@@ -596,10 +553,12 @@ pub(crate) trait Meter<const D: usize> {
         sys: &System<D, N, G, P>,
         cfg: &Config,
     ) -> Result<(), Error>;
-    fn samples_each_step(&self) -> bool;
-    fn sample<const N: usize, const G: usize, const P: usize>(
+    /// Step `sys`, sampling the meter after every step when it runs.
+    fn step<const N: usize, const G: usize, const P: usize, C: Clock>(
         &mut self,
-        sys: &System<D, N, G, P>,
+        sys: &mut System<D, N, G, P>,
+        steps: u64,
+        clock: &mut C,
     ) -> Result<(), Error>;
     fn reading(&self) -> Reading;
     /// Bytes of the saved state (0 when no meter runs).
@@ -627,14 +586,13 @@ impl Meter<2> for NoMeter {
     ) -> Result<(), Error> {
         Ok(())
     }
-    fn samples_each_step(&self) -> bool {
-        false
-    }
-    fn sample<const N: usize, const G: usize, const P: usize>(
+    fn step<const N: usize, const G: usize, const P: usize, C: Clock>(
         &mut self,
-        _: &System<2, N, G, P>,
+        sys: &mut System<2, N, G, P>,
+        steps: u64,
+        clock: &mut C,
     ) -> Result<(), Error> {
-        Ok(())
+        sys.step_timed(steps, clock)
     }
     fn reading(&self) -> Reading {
         Reading::NotLine
@@ -686,25 +644,27 @@ impl Meter<1> for LineMeter {
             LineMeter::LineOrder(index)
         } else {
             LineMeter::On(AgglutinationMeter::new(
-                cfg.meter_start,
-                cfg.meter_end,
+                cfg.settings.meter_start,
+                cfg.settings.meter_end,
                 sys.params().dt,
             )?)
         };
-        self.sample(sys)
-    }
-
-    fn samples_each_step(&self) -> bool {
-        matches!(self, LineMeter::On(_))
-    }
-
-    fn sample<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &System<1, N, G, P>,
-    ) -> Result<(), Error> {
+        // The initial state, if it lies in the window.
         match self {
             LineMeter::On(m) => m.sample(sys),
             _ => Ok(()),
+        }
+    }
+
+    fn step<const N: usize, const G: usize, const P: usize, C: Clock>(
+        &mut self,
+        sys: &mut System<1, N, G, P>,
+        steps: u64,
+        clock: &mut C,
+    ) -> Result<(), Error> {
+        match self {
+            LineMeter::On(m) => sys.step_with_meter(steps, m, clock),
+            _ => sys.step_timed(steps, clock),
         }
     }
 

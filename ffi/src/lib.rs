@@ -22,8 +22,7 @@ mod message;
 use core::ffi::{c_char, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use shaketray_kernel::system::DEFAULT_OVERLAP_LIMIT;
-use shaketray_kernel::{Counts, Error, Params, PlacementOptions, Species, SpeciesParams};
+use shaketray_kernel::{Counts, Error, Params, PlacementOptions, Settings, Species, SpeciesParams};
 
 use engine::{Config, Engine, Head, Init, Reading};
 use message::{fail, panic_failure, record_thread, thread_message, Failure};
@@ -669,50 +668,22 @@ fn config_of(p: &shaketray_params) -> Result<Config, Failure> {
         restitution: p.restitution,
     };
     params.validate()?;
-    let (tau, end) = (p.meter_start, p.meter_end);
-    if !(tau.is_finite() && end.is_finite() && tau >= 0.0 && end >= tau) {
-        return Err(fail!(
-            InvalidParams,
-            "averaging window [meter_start, meter_end] = [{tau}, {end}] s: it needs \
-             0 <= meter_start <= meter_end, both finite"
-        ));
-    }
-    let skin = p.neighbour_skin;
-    if !(skin.is_finite() && skin >= 0.0) {
-        return Err(fail!(
-            InvalidParams,
-            "neighbour_skin = {skin} cm: it must be 0 (automatic) or a positive length"
-        ));
-    }
-    let max = params.max_neighbour_skin();
-    if skin > max {
-        return Err(Error::SkinTooLarge { skin, max }.into());
-    }
-    let limit = p.overlap_limit;
-    if !(limit.is_finite() && limit > 0.0 && limit < 1.0) {
-        return Err(fail!(
-            InvalidParams,
-            "overlap_limit = {limit}: it must lie in (0, 1) (a fraction of the contact distance)"
-        ));
-    }
-    let tol = p.placement_tolerance;
-    if !(tol.is_finite() && tol > 0.0) {
-        return Err(fail!(
-            InvalidParams,
-            "placement_tolerance = {tol}: it must be positive and finite"
-        ));
-    }
+    let settings = Settings {
+        neighbour_skin: p.neighbour_skin,
+        overlap_limit: p.overlap_limit,
+        placement: PlacementOptions {
+            tolerance_fraction: p.placement_tolerance,
+            max_iterations: p.placement_max_iterations,
+        },
+        meter_start: p.meter_start,
+        meter_end: p.meter_end,
+    };
+    // The kernel's one check of the settings, as every other route takes it.
+    settings.validate(&params)?;
     Ok(Config {
         dimension: p.dimension,
         params,
-        meter_start: tau,
-        meter_end: end,
-        skin,
-        overlap_limit: limit,
-        placement: PlacementOptions {
-            tolerance_fraction: tol,
-            max_iterations: p.placement_max_iterations,
-        },
+        settings,
     })
 }
 
@@ -734,12 +705,12 @@ fn params_of(c: &Config) -> shaketray_params {
         frequency: p.frequency,
         species: [species(&p.species[0]), species(&p.species[1])],
         restitution: p.restitution,
-        meter_start: c.meter_start,
-        meter_end: c.meter_end,
-        neighbour_skin: c.skin,
-        overlap_limit: c.overlap_limit,
-        placement_tolerance: c.placement.tolerance_fraction,
-        placement_max_iterations: c.placement.max_iterations,
+        meter_start: c.settings.meter_start,
+        meter_end: c.settings.meter_end,
+        neighbour_skin: c.settings.neighbour_skin,
+        overlap_limit: c.settings.overlap_limit,
+        placement_tolerance: c.settings.placement.tolerance_fraction,
+        placement_max_iterations: c.settings.placement.max_iterations,
     }
 }
 
@@ -754,11 +725,7 @@ fn default_config(dimension: u32) -> Config {
     Config {
         dimension,
         params,
-        meter_start: 100.0,
-        meter_end: 200.0,
-        skin: 0.0,
-        overlap_limit: DEFAULT_OVERLAP_LIMIT,
-        placement: PlacementOptions::default(),
+        settings: Settings::default(),
     }
 }
 
@@ -812,7 +779,7 @@ fn allocate(cfg: Config, capacity: usize) -> Result<*mut Head, Failure> {
             OutOfMemory,
             "could not allocate {} bytes for a system of {} particles",
             tier.layout.size(),
-            tier.capacity
+            tier.tier.capacity().particles
         ));
     }
     // SAFETY: `mem` is fresh, zeroed and of the tier's layout.
@@ -929,8 +896,8 @@ fn meter_value(
             NoValue,
             "{what}: no sample yet; the averaging window [tau, T] = [{}, {}] s has not \
              started (t = {} s)",
-            cfg.meter_start,
-            cfg.meter_end,
+            cfg.settings.meter_start,
+            cfg.settings.meter_end,
             e.time()
         )
     })
@@ -1445,7 +1412,7 @@ pub unsafe extern "C" fn shaketray_get_profile(
             neighbour_seconds: p.phases.neighbours,
             force_seconds: p.phases.forces,
             integration_seconds: p.phases.integration,
-            meter_seconds: p.meter,
+            meter_seconds: p.phases.sampling,
             order_parameter_calls: p.order_parameter_calls,
             order_parameter_seconds: p.order_parameter,
             placement_seconds: p.placement,

@@ -16,6 +16,9 @@ pub enum Phase {
     Neighbours,
     /// The contact forces of the near pairs (step 5).
     Forces,
+    /// The 1D agglutination meter's sample of each new state
+    /// ([`System::step_with_meter`](crate::System::step_with_meter)).
+    Sampling,
 }
 
 /// Told by the integrator at the end of each phase; the time since the previous call (or
@@ -39,12 +42,13 @@ pub struct PhaseTimes {
     pub integration: f64,
     pub neighbours: f64,
     pub forces: f64,
+    pub sampling: f64,
 }
 
 impl PhaseTimes {
-    /// The sum of the three phases, s.
+    /// The sum of the phases, s.
     pub fn total(&self) -> f64 {
-        self.integration + self.neighbours + self.forces
+        self.integration + self.neighbours + self.forces + self.sampling
     }
 }
 
@@ -73,6 +77,7 @@ impl<F: FnMut() -> f64> Clock for Stopwatch<'_, F> {
             Phase::Integration => &mut self.times.integration,
             Phase::Neighbours => &mut self.times.neighbours,
             Phase::Forces => &mut self.times.forces,
+            Phase::Sampling => &mut self.times.sampling,
         };
         *slot += spent;
     }
@@ -102,7 +107,8 @@ mod tests {
             PhaseTimes {
                 integration: 1.0,
                 neighbours: 1.0,
-                forces: 2.0
+                forces: 2.0,
+                sampling: 0.0,
             }
         );
         assert_eq!(times.total(), 4.0);

@@ -6,7 +6,8 @@
 //! discrete-element dynamics, the order parameter Phi and the 1D agglutination measure.
 //!
 //! Where each equation lives (see `ARCHITECTURE.md`):
-//! - [`params`]: Table 1 defaults and validation; [`contact`]: Eq. 1 (gamma_ij) and Eqs. 3-4
+//! - [`params`]: Table 1 defaults and validation; [`settings`]: the run's settings (skin,
+//!   overlap limit, placement, 1D window), their defaults and validation; [`contact`]: Eq. 1 (gamma_ij) and Eqs. 3-4
 //!   (contact force); [`tray`]: Eq. 5; [`system`]: Eq. 2 and the integrator;
 //!   [`torus`]: fixed-point periodic space; [`neighbours`]: cell and Verlet lists;
 //!   [`placement`]: the random initial state; [`observables`]: Eqs. 6-7; [`meter`]: Eq. 8;
@@ -41,8 +42,10 @@ pub mod observables;
 pub mod params;
 pub mod placement;
 pub mod rng;
+pub mod settings;
 pub mod snapshot;
 pub mod system;
+pub mod tiers;
 pub mod torus;
 pub mod tray;
 
@@ -52,5 +55,7 @@ pub use meter::AgglutinationMeter;
 pub use observables::order_parameter_of_field;
 pub use params::{Counts, Params, Species, SpeciesParams};
 pub use placement::{PlacementOptions, PlacementReport};
+pub use settings::Settings;
 pub use system::{Counters, ExplicitState, System, VELOCITY_FLOOR};
+pub use tiers::Tier;
 pub use torus::Torus;

@@ -34,10 +34,12 @@
 //! [`AgglutinationMeter::check_continues`] finds that, and a meter saved at another step
 //! than the system's, before any sample.
 
+use crate::clock::{Clock, Phase};
 use crate::error::{Error, Field, SnapshotError};
 use crate::params::Species;
+use crate::settings::Settings;
 use crate::snapshot::{check_seal, open_frame, Writer};
-use crate::system::System;
+use crate::system::{Sampler, System};
 
 /// Magic of a saved meter state.
 pub const METER_MAGIC: &[u8; 8] = b"SHKMETER";
@@ -68,6 +70,37 @@ pub struct AgglutinationMeter<const L: usize> {
     reference: heapless::Vec<f64, L>,
 }
 
+/// The 1D driver, a line and its meter stepped together: the meter samples each step's
+/// state inside the integrator's loop, so the steps keep the fused pass (shared by the
+/// closing and the next opening half kick) that stepping one step at a time between samples
+/// loses. The C ABI's 1D handles and the CLI's 1D runs both step this way.
+impl<const N: usize, const G: usize, const P: usize> System<1, N, G, P> {
+    /// [`step_timed`](System::step_timed), `meter` sampling the state after every step
+    /// (those outside its window are skipped at once): the same bits, for the system and
+    /// the meter, as `step(1)` then `meter.sample(self)` `steps` times. A sample that fails
+    /// (a meter of another population, more L particles than it holds, L particles out of
+    /// line order) stops the system like a failed step.
+    pub fn step_with_meter<C: Clock, const L: usize>(
+        &mut self,
+        steps: u64,
+        meter: &mut AgglutinationMeter<L>,
+        clock: &mut C,
+    ) -> Result<(), Error> {
+        self.run(steps, clock, meter)
+    }
+}
+
+impl<const N: usize, const G: usize, const P: usize, const L: usize> Sampler<1, N, G, P>
+    for AgglutinationMeter<L>
+{
+    #[inline]
+    fn sample<C: Clock>(&mut self, sys: &System<1, N, G, P>, clock: &mut C) -> Result<(), Error> {
+        AgglutinationMeter::sample(self, sys)?;
+        clock.lap(Phase::Sampling);
+        Ok(())
+    }
+}
+
 impl<const L: usize> AgglutinationMeter<L> {
     /// A meter for the window [tau, end] in seconds, for time step dt.
     pub fn new(tau: f64, end: f64, dt: f64) -> Result<Self, Error> {
@@ -83,9 +116,7 @@ impl<const L: usize> AgglutinationMeter<L> {
                 value: dt,
             });
         }
-        if !(tau.is_finite() && end.is_finite() && tau >= 0.0 && end >= tau) {
-            return Err(Error::Window { start: tau, end });
-        }
+        Settings::check_window(tau, end)?;
         Ok(AgglutinationMeter {
             start_step: libm::round(tau / dt) as u64,
             end_step: libm::round(end / dt) as u64,
@@ -304,6 +335,7 @@ impl<const L: usize> AgglutinationMeter<L> {
 #[cfg(test)]
 mod tests {
     use super::{AgglutinationMeter, METER_FORMAT_VERSION};
+    use crate::clock::NoClock;
     use crate::error::{Error, SnapshotError};
     use crate::hash::Fnv1a;
     use crate::params::{Counts, Params};
@@ -348,6 +380,31 @@ mod tests {
         let mut h = Fnv1a::new();
         h.bytes(&buf[..n - 8]);
         buf[n - 8..].copy_from_slice(&h.finish().to_le_bytes());
+    }
+
+    #[test]
+    fn the_driver_samples_inside_the_fused_loop_with_the_same_bits() {
+        // Stepping with the meter (the fused loop) and stepping one step at a time with a
+        // sample between give the same system and the same meter, bit for bit, across the
+        // window's start (step 100) and end (step 300).
+        let (mut one, mut fused) = (line(4, 0), line(4, 0));
+        let (mut m1, mut m2) = (meter(), meter());
+        m1.sample(&one).unwrap();
+        m2.sample(&fused).unwrap();
+        for _ in 0..350 {
+            one.step(1).unwrap();
+            m1.sample(&one).unwrap();
+        }
+        for chunk in [7, 93, 1, 150, 99] {
+            fused.step_with_meter(chunk, &mut m2, &mut NoClock).unwrap();
+        }
+        assert_eq!(one.state_hash(), fused.state_hash());
+        assert_eq!(m1, m2);
+        assert_eq!(m2.samples(), 201);
+        // A meter that cannot sample (another population) stops the run as a failed step.
+        let mut other = line(5, 120);
+        assert!(other.step_with_meter(1, &mut m2, &mut NoClock).is_err());
+        assert!(!other.is_ready());
     }
 
     #[test]

@@ -7,10 +7,11 @@
 //! fixed sequence of IEEE-754 operations, so a seed gives the same state everywhere.
 
 use crate::contact::{contact_force, Contact, PairLaw};
-use crate::error::{Error, Field};
+use crate::error::Error;
 use crate::neighbours::Spread;
 use crate::params::{Counts, Params, Species, HEXAGONAL_PACKING};
 use crate::rng::SplitMix64;
+use crate::settings::Settings;
 use crate::system::System;
 use crate::torus::Torus;
 
@@ -79,19 +80,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         seed: u64,
         options: &PlacementOptions,
     ) -> Result<PlacementReport, Error> {
+        Settings::check_placement(options)?;
         let frac = options.tolerance_fraction;
-        if !frac.is_finite() {
-            return Err(Error::NotFinite {
-                field: Field::PlacementTolerance,
-                value: frac,
-            });
-        }
-        if !(frac > 0.0) {
-            return Err(Error::NotPositive {
-                field: Field::PlacementTolerance,
-                value: frac,
-            });
-        }
         self.admit(params, counts.total())?;
         // Refuse at once what no relaxation can reach: more disc area than the hexagonal
         // packing covers (2D), more total diameter than the line (1D).

@@ -39,6 +39,7 @@
 use crate::error::{Error, SnapshotError};
 use crate::hash::Fnv1a;
 use crate::params::{Params, SpeciesParams};
+use crate::settings::Settings;
 use crate::system::{flush_tiny, params_words, System};
 
 pub const MAGIC: &[u8; 8] = b"SHAKETRY";
@@ -410,10 +411,15 @@ fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, S
         restitution: [[w[11], w[12]], [w[12], w[13]]],
     };
     params.validate().map_err(|_| SnapshotError::Invalid)?;
-    // The checks of `set_neighbour_skin` and `set_overlap_limit`: a snapshot brings
-    // nothing a setter would refuse.
-    let skin_fits = skin > 0.0 && skin <= params.max_neighbour_skin();
-    if !(skin_fits && overlap_limit > 0.0 && overlap_limit < 1.0) {
+    // The settings' own checks (those of `set_neighbour_skin` and `set_overlap_limit`):
+    // a snapshot brings nothing a setter would refuse. The skin is the one in use, never
+    // 0 (automatic).
+    let settings = Settings {
+        neighbour_skin: skin,
+        overlap_limit,
+        ..Settings::default()
+    };
+    if !(skin > 0.0 && settings.validate(&params).is_ok()) {
         return Err(SnapshotError::Invalid);
     }
     Ok(Header {

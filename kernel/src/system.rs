@@ -6,6 +6,7 @@ use crate::error::{Error, Field};
 use crate::hash::Fnv1a;
 use crate::neighbours::{Neighbours, Spread, OWNER_BITS, OWNER_MASK};
 use crate::params::{Counts, Params, Species, LARGE, SMALL};
+use crate::settings::Settings;
 use crate::torus::Torus;
 use crate::tray::tray_velocity;
 
@@ -166,13 +167,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// check with it before they overwrite the state.
     pub(crate) fn admit(&self, params: &Params, len: usize) -> Result<(), Error> {
         params.validate()?;
-        let max = params.max_neighbour_skin();
-        if self.skin_setting > max {
-            return Err(Error::SkinTooLarge {
-                skin: self.skin_setting,
-                max,
-            });
-        }
+        Settings::check_skin(self.skin_setting, Some(params))?;
         if len > N {
             return Err(Error::CapacityExceeded {
                 requested: len,
@@ -225,14 +220,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             self.half_dt_over_mass[s] = 0.5 * params.dt / params.species[s].mass;
         }
         // Derived again from these params at every init (not kept from earlier ones).
-        self.skin = if self.skin_setting > 0.0 {
-            self.skin_setting
-        } else {
-            libm::fmin(
-                DEFAULT_SKIN_FRACTION * self.max_reach,
-                params.max_neighbour_skin(),
-            )
-        };
+        self.skin = self.skin_settings().skin_for(params);
         self.step = 0;
         self.counters = Counters::default();
         self.nbr.builds = 0;
@@ -423,6 +411,17 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// [`step`](Self::step), telling `clock` where each phase of each step ends (see
     /// [`crate::clock`]). The clock only observes: the result is bit-identical to `step`'s.
     pub fn step_timed<C: Clock>(&mut self, steps: u64, clock: &mut C) -> Result<(), Error> {
+        self.run(steps, clock, &mut NoSampler)
+    }
+
+    /// The checks of [`step_timed`](Self::step_timed), then `steps` steps with `sampler`
+    /// looking at each new state; an error stops the system.
+    pub(crate) fn run<C: Clock, S: Sampler<D, N, G, P>>(
+        &mut self,
+        steps: u64,
+        clock: &mut C,
+        sampler: &mut S,
+    ) -> Result<(), Error> {
         if !self.ready {
             return Err(Error::NotReady);
         }
@@ -432,7 +431,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 steps,
             });
         }
-        if let Err(e) = self.advance(steps, clock) {
+        if let Err(e) = self.advance(steps, clock, sampler) {
             self.ready = false;
             return Err(e);
         }
@@ -443,7 +442,15 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// t_{n+1}), half kick. The closing half kick of one step and the opening half kick and
     /// drift of the next share one pass over the particles (the same operations in the same
     /// order as two passes, so the same bits). The caller has checked that n + steps fits.
-    fn advance<C: Clock>(&mut self, steps: u64, clock: &mut C) -> Result<(), Error> {
+    ///
+    /// `sampler` sees each new state as soon as its positions are final (after the drift
+    /// and n += 1; the closing half kick changes only velocities, which no sampler reads).
+    fn advance<C: Clock, S: Sampler<D, N, G, P>>(
+        &mut self,
+        steps: u64,
+        clock: &mut C,
+        sampler: &mut S,
+    ) -> Result<(), Error> {
         if steps == 0 {
             return Ok(());
         }
@@ -451,6 +458,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         clock.lap(Phase::Integration);
         for remaining in (0..steps).rev() {
             self.step += 1;
+            sampler.sample(self, clock)?;
             let n = self.len;
             if n > 0 && !self.nbr.covers(&moved, self.torus.unit, &self.pos[..n]) {
                 self.rebuild()?;
@@ -739,38 +747,22 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// nothing; the `init_*` calls refuse params whose box is too small for a skin set
     /// here. It is kept for every later state; 0 goes back to the automatic skin.
     pub fn set_neighbour_skin(&mut self, skin: f64) -> Result<(), Error> {
-        if !skin.is_finite() {
-            return Err(Error::NotFinite {
-                field: Field::Skin,
-                value: skin,
-            });
-        }
-        if skin < 0.0 {
-            return Err(Error::Negative {
-                field: Field::Skin,
-                value: skin,
-            });
-        }
         let configured = self.params.box_size > 0.0;
-        if configured {
-            let max = self.params.max_neighbour_skin();
-            if skin > max {
-                return Err(Error::SkinTooLarge { skin, max });
-            }
-        }
+        Settings::check_skin(skin, configured.then_some(&self.params))?;
         self.skin_setting = skin;
         if configured {
-            self.skin = if skin > 0.0 {
-                skin
-            } else {
-                libm::fmin(
-                    DEFAULT_SKIN_FRACTION * self.max_reach,
-                    self.params.max_neighbour_skin(),
-                )
-            };
+            self.skin = self.skin_settings().skin_for(&self.params);
         }
         self.nbr.invalidate();
         Ok(())
+    }
+
+    /// The settings that decide the skin (only `neighbour_skin` is read).
+    fn skin_settings(&self) -> Settings {
+        Settings {
+            neighbour_skin: self.skin_setting,
+            ..Settings::default()
+        }
     }
 
     /// Set the deepest pair overlap a step accepts, as a fraction of the pair's contact
@@ -779,21 +771,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// [`Error::DeepOverlap`]. Results do not depend on it unless it triggers. Values
     /// outside (0, 1) are refused.
     pub fn set_overlap_limit(&mut self, fraction_of_contact: f64) -> Result<(), Error> {
-        let f = fraction_of_contact;
-        if !f.is_finite() {
-            return Err(Error::NotFinite {
-                field: Field::OverlapLimit,
-                value: f,
-            });
-        }
-        if !(f > 0.0 && f < 1.0) {
-            return Err(Error::OutOfRange {
-                field: Field::OverlapLimit,
-                value: f,
-                allowed: "(0, 1)",
-            });
-        }
-        self.overlap_limit = f;
+        Settings::check_overlap_limit(fraction_of_contact)?;
+        self.overlap_limit = fraction_of_contact;
         self.apply_overlap_limit();
         Ok(())
     }
@@ -990,6 +969,25 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::
     }
 }
 
+/// What looks at each new state inside the integrator's loop (the 1D meter), reading only
+/// positions, species and the step count.
+pub(crate) trait Sampler<const D: usize, const N: usize, const G: usize, const P: usize> {
+    /// Look at `sys` after a step; the time it takes is [`Phase::Sampling`].
+    fn sample<C: Clock>(&mut self, sys: &System<D, N, G, P>, clock: &mut C) -> Result<(), Error>;
+}
+
+/// The sampler of a plain step: nothing, at no cost.
+pub(crate) struct NoSampler;
+
+impl<const D: usize, const N: usize, const G: usize, const P: usize> Sampler<D, N, G, P>
+    for NoSampler
+{
+    #[inline(always)]
+    fn sample<C: Clock>(&mut self, _: &System<D, N, G, P>, _: &mut C) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
 /// Eq. 2's tray friction added to the contact force `f` along one axis:
 /// f - mu (v - v_tray). The one definition the three passes that add it share.
 #[inline(always)]
@@ -1090,13 +1088,7 @@ pub(crate) fn params_words(p: &Params) -> [f64; 14] {
 /// Pairs handled per batch in the force loop.
 const CHUNK: usize = 64;
 
-/// Default overlap limit, as a fraction of the pair's contact distance. The paper's soft
-/// contacts (k = 1e4) overlap deeply: measured maxima over the first 20-30 s, as fractions
-/// of the contact distance, are L-L 0.39-0.55, L-S 0.39-0.45, S-S 0.50-0.55 in 2D at
-/// (0.30, 0.25), (0.30, 0.55), (0.05, 0.80) and (0.60, 0.25), and up to 0.54 in 1D — past
-/// the smaller radius (0.5 for equal sizes). So the check only catches what the model
-/// cannot mean: centres closer than a tenth of their contact distance.
-pub const DEFAULT_OVERLAP_LIMIT: f64 = 0.9;
+pub use crate::settings::{DEFAULT_OVERLAP_LIMIT, DEFAULT_SKIN_FRACTION};
 
 /// Largest move of a particle in one step, as a fraction of the shortest contact
 /// distance (0.05 cm at the paper's sizes: 500 cm/s at dt = 1e-4, four times the tray's
@@ -1109,12 +1101,6 @@ pub const MAX_MOVE: f64 = 0.1;
 /// neighbour list once pair distances may have shrunk by that much. Measured optimum
 /// (cachegrind, paper default state): 0.1; 0.075 and 0.13 cost about 1% more.
 pub const NEAR_FRACTION: f64 = 0.1;
-
-/// Default neighbour skin as a fraction of the largest diameter. With the near list the
-/// cost is flat from 0.35 to 0.6 (cachegrind at (0.30, 0.25) and (0.30, 0.55)); 0.35 keeps
-/// the two lists small: 3.8 + 2.7 pairs per particle at the paper's densest point
-/// (0.05, 0.80), 6,621 particles, within the 49,152 pairs of an 8,192-particle system.
-pub const DEFAULT_SKIN_FRACTION: f64 = 0.35;
 
 impl<const D: usize, const N: usize, const G: usize, const P: usize> Default
     for System<D, N, G, P>

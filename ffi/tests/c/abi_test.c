@@ -483,7 +483,7 @@ static void test_line_meter(void) {
 
     p.meter_end = 0.0001;
     EXPECT(shaketray_new(&p, 24, &line), SHAKETRAY_STATUS_INVALID_PARAMS);
-    CHECK(contains(message(NULL), "meter_start"));
+    CHECK(contains(message(NULL), "averaging window [tau, T] = [0.002, 0.0001] s"));
 }
 
 struct job {
