@@ -31,10 +31,10 @@ cargo build --release --manifest-path kernel/bare-metal/Cargo.toml --target thum
     --target-dir target/bare-metal
 
 echo "--- aarch64 under qemu: golden values"
-cargo test --release --target aarch64-unknown-linux-gnu --test golden
+cargo test --release --target aarch64-unknown-linux-gnu -p shaketray-kernel --test golden
 
 echo "--- x86_64 with -C target-cpu=native: golden values"
-RUSTFLAGS="-C target-cpu=native" cargo test --release --test golden --target-dir target/native
+RUSTFLAGS="-C target-cpu=native" cargo test --release -p shaketray-kernel --test golden --target-dir target/native
 
 echo "--- wasm32 under node: golden values through the C ABI"
 bash tests/web.sh node

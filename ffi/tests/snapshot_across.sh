@@ -74,7 +74,7 @@ for case in 2d 1d; do
             failures+=("$case: the uninterrupted $((2 * n))-step run gives $h in $who, $ref in ${LANGS[0]}")
         fi
     done
-    # For information only: tests/golden.rs judges the kernel against the golden file (which
+    # For information only: kernel/tests/golden.rs judges the kernel against the golden file (which
     # follows the kernel's arithmetic); this test compares the engines with each other.
     golden=$(sed -n "s/^$key\.steps_$((2 * n))\.hash *= *//p" tests/golden/values.txt)
     if [ "$golden" = "$ref" ]; then

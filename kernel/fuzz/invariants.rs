@@ -1,5 +1,5 @@
 // The invariants the fuzz targets check, shared by the targets in `fuzz_targets/` and by
-// the regression tests in `tests/fuzz_regressions.rs` (both `include!` this file inside a
+// the regression tests in `kernel/tests/fuzz_regressions.rs` (both `include!` this file inside a
 // module). Each `pub fn` takes the raw fuzzer input and panics when an invariant breaks.
 // See README.md next to this file for what each target checks.
 

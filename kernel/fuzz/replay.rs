@@ -1,6 +1,6 @@
 // Replays the inputs a fuzz target found, saved one a file under
 // `tests/fuzz_regressions/<target>/` of the crate that `include!`s this file
-// (`tests/fuzz_regressions.rs` and `ffi/tests/fuzz_regressions.rs`), so that they run in
+// (`kernel/tests/fuzz_regressions.rs` and `ffi/tests/fuzz_regressions.rs`), so that they run in
 // `cargo test` without cargo-fuzz. Trivial inputs go first (every target must take them),
 // then the saved ones in name order; dot files are skipped.
 

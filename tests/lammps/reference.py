@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent O(N^2) numpy reference integrator of the shaketray model,
 used to check that the LAMMPS setup (in.crosscheck) integrates exactly the
-model and to size the tolerance of tests/lammps_crosscheck.rs.
+model and to size the tolerance of kernel/tests/lammps_crosscheck.rs.
 
 Model (cgs), 2D periodic box [0, W)^2, no rotation, no gravity, no noise:
   m_i r_i'' = sum_j f_ij - mu_i (r_i' - v_tray(t)),  v_tray = (2 pi A nu sin(2 pi nu t), 0)

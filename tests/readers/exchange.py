@@ -8,7 +8,7 @@ Usage: exchange.py DIR, where DIR holds
   ours/        `shaketray run --from-lammps state.data`, dumps at steps 0 and 100;
   back/        `shaketray run --from-lammps lammps.dump` (its last frame, step 100), to 200.
 
-The tolerances are the LAMMPS cross-check's, read from tests/lammps_crosscheck.rs: the
+The tolerances are the LAMMPS cross-check's, read from kernel/tests/lammps_crosscheck.rs: the
 loaded state (its step 0) within 1e-12, and after 100 steps within the tolerance of its
 first stored step (500 steps), which bounds 100 steps since the engines' round-off
 differences only grow with the steps. The files are read with the cross-check's own
@@ -28,7 +28,7 @@ import reference as R  # noqa: E402
 
 
 def tolerances():
-    text = open(os.path.join(ROOT, "tests", "lammps_crosscheck.rs")).read()
+    text = open(os.path.join(ROOT, "kernel", "tests", "lammps_crosscheck.rs")).read()
     table = text.split("const TOLERANCES")[1].split("];")[0]
     rows = re.findall(r"\((\d+),\s*([0-9.e+-]+),\s*([0-9.e+-]+)\)", table)
     return {int(s): (float(x), float(v)) for s, x, v in rows}

@@ -29,7 +29,7 @@ pub fn paper_default(seed: u64) -> Box<Paper2D> {
 
 /// The one golden file, parsed: `key = value` lines, `#` comments.
 pub fn golden(key: &str) -> String {
-    let text = include_str!("../golden/values.txt");
+    let text = include_str!("../../../tests/golden/values.txt");
     for line in text.lines() {
         let line = line.trim();
         if line.starts_with('#') || line.is_empty() {

@@ -1,4 +1,4 @@
-//! Cost of one step (criterion). `cargo bench --bench step`; the figure to read is the
+//! Cost of one step (criterion). `cargo bench -p shaketray-kernel --bench step`; the figure to read is the
 //! time per step divided by the particle count (criterion's throughput line, "elements" =
 //! particle-steps). Each iteration is a call of `STEPS` steps, as a running program makes
 //! them: a call's first opening kick and last closing kick are passes of their own, which
@@ -63,7 +63,9 @@ fn step_2d_settled(c: &mut Criterion) {
     let mut start = warmed(0.30, 0.25);
     let mut settled = boxed::<Paper2D>();
     settled
-        .restore_snapshot(include_bytes!("fixtures/settled-0.30-0.25-t130.snap"))
+        .restore_snapshot(include_bytes!(
+            "../../benches/fixtures/settled-0.30-0.25-t130.snap"
+        ))
         .unwrap();
     for (name, sys) in [("random_start", &mut start), ("t130", &mut settled)] {
         group.throughput(Throughput::Elements(STEPS * sys.len() as u64));

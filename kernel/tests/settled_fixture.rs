@@ -10,7 +10,7 @@ use common::{boxed, Paper2D};
 fn settled_fixture_is_the_default_case_at_130_s_without_subnormals() {
     let mut sys = boxed::<Paper2D>();
     sys.restore_snapshot(include_bytes!(
-        "../benches/fixtures/settled-0.30-0.25-t130.snap"
+        "../../benches/fixtures/settled-0.30-0.25-t130.snap"
     ))
     .unwrap();
     assert_eq!(sys.step_count(), 1_300_000);

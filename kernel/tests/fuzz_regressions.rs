@@ -1,15 +1,15 @@
 //! Inputs the fuzz targets of `kernel/fuzz/` found (or that cover a finding), replayed
 //! through the same invariant code as the targets, so they run without cargo-fuzz.
 //!
-//! Each file under `tests/fuzz_regressions/<target>/` is one input for that target; see
+//! Each file under `kernel/tests/fuzz_regressions/<target>/` is one input for that target; see
 //! `kernel/fuzz/README.md` for the targets, the invariants and the findings.
 
 #[allow(dead_code, clippy::needless_range_loop)]
 mod invariants {
-    include!("../kernel/fuzz/invariants.rs");
+    include!("../fuzz/invariants.rs");
 }
 
-include!("../kernel/fuzz/replay.rs");
+include!("../fuzz/replay.rs");
 
 #[test]
 fn snapshot_decode() {

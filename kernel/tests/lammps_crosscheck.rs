@@ -54,7 +54,7 @@ use std::collections::BTreeMap;
 
 use shaketray_kernel::{ExplicitState, Params, Species, System};
 
-const FIXTURE: &str = include_str!("fixtures/lammps_crosscheck.csv");
+const FIXTURE: &str = include_str!("../../tests/fixtures/lammps_crosscheck.csv");
 
 /// (step, max |dx| in cm, max |dv| in cm/s), see the module docs.
 const TOLERANCES: &[(u64, f64, f64)] = &[
