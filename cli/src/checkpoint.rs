@@ -40,9 +40,9 @@ use serde_json::Value;
 use shaketray_kernel::snapshot::{check_seal, open_frame, Writer};
 use shaketray_kernel::{PlacementReport, SnapshotError};
 
+use crate::events::Saved;
 use crate::files::{remove_if_present, temporary_prefix, write_atomic};
 use crate::run::SnapshotEntry;
-use crate::simulate::Saved;
 use crate::Failure;
 
 /// The checkpoint's file name in a run folder.

@@ -27,8 +27,8 @@ use std::path::{Path, PathBuf};
 
 use shaketray_kernel::Species;
 
+use crate::events::Particle;
 use crate::files::{create_dir, write_atomic};
-use crate::simulate::Particle;
 use crate::Failure;
 
 /// A dump format.

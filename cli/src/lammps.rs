@@ -22,7 +22,7 @@ use std::path::Path;
 use shaketray_kernel::Species;
 
 use crate::dump::{num, Tray};
-use crate::simulate::Particle;
+use crate::events::Particle;
 use crate::Failure;
 
 /// Mass of each species, g, for the data file's density.

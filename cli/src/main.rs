@@ -13,6 +13,7 @@
 
 mod checkpoint;
 mod dump;
+mod events;
 mod export;
 mod files;
 mod lammps;
@@ -21,10 +22,12 @@ mod paper;
 mod plot;
 mod progress;
 mod run;
+mod schedule;
 mod setup;
 mod simulate;
 mod stop;
 mod sweep;
+mod systems;
 
 use std::process::ExitCode;
 

@@ -11,11 +11,11 @@ use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use crate::events::Particle;
 use crate::files::{remove_if_present, write_atomic};
 use crate::plot::Figure;
 use crate::run::snapshot_of;
 use crate::setup::Setup;
-use crate::simulate::Particle;
 use crate::Failure;
 
 pub const GIF: &str = "movie.gif";

@@ -13,8 +13,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use shaketray_kernel::Species;
 
+use crate::events::Particle;
 use crate::files::write_atomic;
-use crate::simulate::Particle;
 use crate::Failure;
 
 const FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");

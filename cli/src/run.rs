@@ -8,7 +8,7 @@
 use std::fs;
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use clap::Args;
 use serde::{Deserialize, Serialize};
@@ -18,13 +18,12 @@ use shaketray_kernel::{Counters, Counts, PlacementReport, Species};
 
 use crate::checkpoint::{self, Checkpoint, SeriesMark};
 use crate::dump::{DumpFormat, Dumps, Tray};
+use crate::events::{Event, Initial, Outcome, Particle, Plan, Sample, Saved, Schedule, Timing};
 use crate::files::{create_dir, read_csv, read_json, remove_if_present, write_atomic, write_json};
 use crate::plot::{Curve, Figure, Format, Series, Snapshot};
 use crate::progress::{Progress, Style};
 use crate::setup::Setup;
-use crate::simulate::{
-    simulate_plan, Initial, Observer, Outcome, Particle, Plan, Sample, Saved, Timing,
-};
+use crate::simulate;
 use crate::Failure;
 
 /// Every model parameter of MODEL.md and the run protocol; unset flags take the paper's
@@ -636,43 +635,78 @@ impl Default for Checkpointing {
     }
 }
 
-/// Writes the series CSV as it goes, the snapshots as they come, the checkpoints when due,
-/// and shows progress.
+/// Writes a run's folder from its events: the series CSV as it goes, the snapshots and the
+/// dump frames as they come, the checkpoints handed out; and shows progress.
 struct RunWriter<'a> {
     setup: &'a Setup,
     dir: &'a Path,
     formats: &'a [Format],
-    series_path: PathBuf,
-    header: &'static str,
-    series: Option<SeriesFile>,
-    /// Set when continuing a checkpoint: the part of the CSV it covers.
-    prefix: Option<SeriesPrefix>,
+    series: SeriesFile,
     snapshots: Vec<SnapshotEntry>,
+    dumps: Option<Dumps>,
     progress: Progress,
     note: String,
     style: Style,
-    checkpoints: Checkpointing,
     arguments: Value,
-    /// The step and the time of the last checkpoint (or of the start).
-    last_checkpoint: (u64, Instant),
-    /// The step of the last look at the clock.
-    last_clock: u64,
     /// The step this process started from.
     first_step: u64,
-    extras: &'a Extras,
-    dumps: Option<Dumps>,
 }
 
-impl RunWriter<'_> {
-    fn series(&mut self) -> Result<&mut SeriesFile, Failure> {
-        self.series
-            .as_mut()
-            .ok_or_else(|| Failure::Io("series CSV written before the run started".into()))
+/// The dump files of a run (None without `--dump`), continued at `from`'s step: the frames
+/// it covers are checked, those after it cut off.
+fn open_dumps(
+    dir: &Path,
+    setup: &Setup,
+    extras: &Extras,
+    from: Option<&Saved>,
+) -> Result<Option<Dumps>, Failure> {
+    if extras.dumps.is_empty() {
+        return Ok(None);
+    }
+    let tray = Tray {
+        dimension: setup.dimension,
+        w: setup.w,
+        d_l: setup.d_l,
+        d_s: setup.d_s,
+    };
+    let at = from.map(|s| (s.step, extras.frames_up_to(s.step)));
+    Dumps::open(dir, tray, &extras.dumps, setup.dt, at).map(Some)
+}
+
+/// The series CSV: a new one with its header, or, continuing a checkpoint, the file cut
+/// back to what the checkpoint covers (rows written after it are written again).
+fn open_series(
+    path: &Path,
+    header: &str,
+    prefix: Option<SeriesPrefix>,
+) -> Result<SeriesFile, Failure> {
+    let io = |e: std::io::Error| Failure::Io(format!("{}: {e}", path.display()));
+    match prefix {
+        Some(prefix) => {
+            let mut f = fs::OpenOptions::new().write(true).open(path).map_err(io)?;
+            f.set_len(prefix.bytes).map_err(io)?;
+            f.seek(SeekFrom::End(0)).map_err(io)?;
+            Ok(SeriesFile {
+                file: BufWriter::new(f),
+                bytes: prefix.bytes,
+                hash: prefix.hash,
+            })
+        }
+        None => {
+            let f = fs::File::create(path).map_err(io)?;
+            let mut s = SeriesFile {
+                file: BufWriter::new(f),
+                bytes: 0,
+                hash: Fnv1a::new(),
+            };
+            s.line(header)?;
+            Ok(s)
+        }
     }
 }
 
-impl Observer for RunWriter<'_> {
-    fn placed(&mut self, counts: Counts, report: Option<&PlacementReport>) {
+impl RunWriter<'_> {
+    fn placed(&self, counts: Counts, report: Option<&PlacementReport>) {
         if self.style != Style::Quiet {
             match report {
                 Some(r) => eprintln!(
@@ -705,7 +739,7 @@ impl Observer for RunWriter<'_> {
                 format!("{t:.4},{span:.6},{spacing:.6},{x}")
             }
         };
-        self.series()?.line(&line)
+        self.series.line(&line)
     }
 
     fn dump(&mut self, step: u64, t: f64, particles: &[Particle]) -> Result<(), Failure> {
@@ -744,113 +778,39 @@ impl Observer for RunWriter<'_> {
         self.progress.update(step - first, end - first, &note);
     }
 
-    fn start(&mut self, from: Option<&Saved>) -> Result<(), Failure> {
-        let io = |e: std::io::Error, p: &Path| Failure::Io(format!("{}: {e}", p.display()));
-        if !self.extras.dumps.is_empty() {
-            let tray = Tray {
-                dimension: self.setup.dimension,
-                w: self.setup.w,
-                d_l: self.setup.d_l,
-                d_s: self.setup.d_s,
-            };
-            let at = from.map(|s| (s.step, self.extras.frames_up_to(s.step)));
-            self.dumps = Some(Dumps::open(
-                self.dir,
-                tray,
-                &self.extras.dumps,
-                self.setup.dt,
-                at,
-            )?);
-        }
-        let p = &self.series_path;
-        let series = match (from, self.prefix.take()) {
-            (Some(saved), Some(prefix)) => {
-                // Back to what the checkpoint covers: rows written after it are rewritten.
-                let mut f = fs::OpenOptions::new()
-                    .write(true)
-                    .open(p)
-                    .map_err(|e| io(e, p))?;
-                f.set_len(prefix.bytes).map_err(|e| io(e, p))?;
-                f.seek(SeekFrom::End(0)).map_err(|e| io(e, p))?;
-                self.first_step = saved.step;
-                self.last_checkpoint = (saved.step, Instant::now());
-                self.last_clock = saved.step;
-                SeriesFile {
-                    file: BufWriter::new(f),
-                    bytes: prefix.bytes,
-                    hash: prefix.hash,
-                }
-            }
-            (None, None) => {
-                let f = fs::File::create(p).map_err(|e| io(e, p))?;
-                let mut s = SeriesFile {
-                    file: BufWriter::new(f),
-                    bytes: 0,
-                    hash: Fnv1a::new(),
-                };
-                s.line(self.header)?;
-                s
-            }
-            _ => return Err(Failure::Io("a checkpoint without its series CSV".into())),
-        };
-        self.series = Some(series);
-        Ok(())
-    }
-
-    fn checkpoint_due(&mut self, step: u64) -> bool {
-        // A signal asked the run to stop: save here, whatever the schedule.
-        if crate::stop::requested().is_some() {
-            return true;
-        }
-        let (at, when) = self.last_checkpoint;
-        if self.checkpoints.every_steps.is_some_and(|k| step >= at + k) {
-            return true;
-        }
-        // The clock is read at most every 64 steps (1D steps one at a time in its window).
-        match self.checkpoints.every {
-            Some(every) if step >= self.last_clock + 64 => {
-                self.last_clock = step;
-                when.elapsed() >= every
-            }
-            _ => false,
-        }
-    }
-
-    fn checkpoint(&mut self, saved: &Saved) -> Result<(), Failure> {
+    /// Save the checkpoint handed out: the series and dumps reach the disk first, so that
+    /// the checkpoint never covers more than they hold.
+    fn checkpoint(&mut self, saved: Saved) -> Result<(), Failure> {
         if let Some(d) = &mut self.dumps {
             d.sync()?;
         }
-        let series = self.series()?;
-        series.sync()?;
-        let mark = SeriesMark {
-            bytes: series.bytes,
-            fnv1a: series.hash.finish(),
-        };
+        self.series.sync()?;
         let c = Checkpoint {
             shaketray: env!("CARGO_PKG_VERSION").into(),
             arguments: self.arguments.clone(),
-            saved: saved.clone(),
-            series: mark,
+            saved,
+            series: SeriesMark {
+                bytes: self.series.bytes,
+                fnv1a: self.series.hash.finish(),
+            },
             snapshots: self.snapshots.clone(),
         };
-        checkpoint::write(self.dir, &c, self.setup.dt)?;
-        self.last_checkpoint = (saved.step, Instant::now());
-        self.last_clock = saved.step;
-        if let Some(signal) = crate::stop::requested() {
-            self.progress.break_line();
-            return Err(Failure::Stopped {
-                signal,
-                message: format!(
-                    "{} at t = {} s (step {}); checkpoint saved in {}: continue with the \
-                     same command and --resume",
-                    crate::stop::name(signal),
-                    fmt_t(saved.step as f64 * self.setup.dt),
-                    saved.step,
-                    checkpoint::path(self.dir).display()
-                ),
-            });
+        checkpoint::write(self.dir, &c, self.setup.dt)
+    }
+
+    /// The run stopped on `signal` after saving its checkpoint of `step`.
+    fn stopped(&mut self, signal: i32, step: u64) -> Failure {
+        self.progress.break_line();
+        Failure::Stopped {
+            signal,
+            message: format!(
+                "{} at t = {} s (step {step}); checkpoint saved in {}: continue with the \
+                 same command and --resume",
+                crate::stop::name(signal),
+                fmt_t(step as f64 * self.setup.dt),
+                checkpoint::path(self.dir).display()
+            ),
         }
-        Ok(())
     }
 }
 
@@ -1123,41 +1083,58 @@ pub fn execute_full(
     } else {
         checkpoint::remove_stale_temporaries(dir);
     }
+    let plan = Plan {
+        snapshot_times: &times,
+        dump_every: (!extras.dumps.is_empty()).then_some(extras.dump_every_steps),
+        initial: extras.initial.as_ref().map(|i| &i.1),
+        checkpoints: Schedule {
+            every: checkpoints.every,
+            every_steps: checkpoints.every_steps,
+            stop: crate::stop::requested,
+        },
+    };
+    let saved = from.as_ref().map(|c| &c.saved);
+    // The system is built and a checkpoint checked against the run before any file changes.
+    let events = simulate::events(setup, &plan, saved)?;
+    let dumps = open_dumps(dir, setup, extras, saved)?;
+    let header = if setup.dimension == 2 {
+        "t_s,phi"
+    } else {
+        "t_s,l_span_cm,l_spacing_cm,x_ave_l_so_far_cm"
+    };
+    let series = open_series(&series_path, header, prefix)?;
     let style = Style::detect(quiet);
     let mut w = RunWriter {
         setup,
         dir,
         formats,
-        series_path,
-        header: if setup.dimension == 2 {
-            "t_s,phi"
-        } else {
-            "t_s,l_span_cm,l_spacing_cm,x_ave_l_so_far_cm"
-        },
-        series: None,
-        prefix,
+        series,
         snapshots: from
             .as_ref()
             .map(|c| c.snapshots.clone())
             .unwrap_or_default(),
+        dumps,
         progress: Progress::new(style, format!("run to T = {} s", setup.t_end)),
         note: String::new(),
         style,
-        checkpoints: checkpoints.clone(),
         arguments,
-        last_checkpoint: (first_step, Instant::now()),
-        last_clock: first_step,
-        first_step,
-        extras,
-        dumps: None,
+        first_step: saved.map_or(first_step, |s| s.step),
     };
-    let plan = Plan {
-        snapshot_times: &times,
-        dump_every: (!extras.dumps.is_empty()).then_some(extras.dump_every_steps),
-        initial: extras.initial.as_ref().map(|i| &i.1),
-    };
-    let outcome = simulate_plan(setup, &plan, &mut w, from.as_ref().map(|c| &c.saved))?;
-    w.series()?.sync()?;
+    let mut outcome = None;
+    for event in events {
+        match event? {
+            Event::Placed { counts, report } => w.placed(counts, report.as_ref()),
+            Event::Sample(sample) => w.sample(&sample)?,
+            Event::Snapshot { t, particles } => w.snapshot(t, &particles)?,
+            Event::Dump { step, t, particles } => w.dump(step, t, &particles)?,
+            Event::Progress { step, end } => w.progress(step, end),
+            Event::Checkpoint(saved) => w.checkpoint(*saved)?,
+            Event::Stopped { signal, step } => return Err(w.stopped(signal, step)),
+            Event::Finished(o) => outcome = Some(*o),
+        }
+    }
+    let outcome = outcome.ok_or_else(|| Failure::Io("the run loop ended early".into()))?;
+    w.series.sync()?;
     let dumps = w.dumps.as_ref().map(Dumps::files).unwrap_or_default();
     drop(w.dumps.take());
     let movie = if extras.movie {

@@ -1,255 +1,50 @@
 //! The run loop shared by `run`, `sweep` and `paper`: build the system, step it in chunks
-//! from one event to the next (a sample, a snapshot, the 1D window, the end), and hand
-//! each observation to an [`Observer`].
+//! from one event step to the next (a sample, a snapshot, a dump frame, the end), and hand
+//! out what happens as [`Event`]s ([`events`]). Data flows one way: a front
+//! end describes the run ([`Plan`], the [`Saved`] state of a checkpoint) and consumes the
+//! events in order; it never calls back into the loop.
 //!
-//! The loop's whole state between chunks is the system, the meter and the [`RunLoop`]
-//! accumulators, so a checkpoint ([`Saved`]) is a kernel snapshot, the meter's saved state
-//! and those few numbers. An observer asks for one at any event boundary, after that
-//! step's observations; [`simulate_from`] continues from it bit-exactly. Checkpoints never
-//! move the chunk boundaries (and stepping gives the same bits however the steps are split,
-//! which the tests below check).
+//! The loop's whole state between chunks is the system, the meter and the
+//! [`RunLoop`] accumulators, so a checkpoint ([`Saved`]) is a kernel snapshot, the meter's
+//! saved state and those few numbers. When the plan's checkpoint schedule says one is due (or
+//! a signal asks the run to stop), the loop hands one out at an event step, after that
+//! step's observations; [`events`] continues from it bit-exactly. Checkpoints never move the chunk
+//! boundaries (and stepping gives the same bits however the steps are split, which the
+//! tests below check).
+//!
+//! The loop also times itself ([`Timing`]): the kernel's phases through its clock hook, and
+//! the front end's share as the time between handing out an event and being asked for the
+//! next one (after a sample, snapshot or dump: output; after a checkpoint: checkpoint).
 
+use std::collections::VecDeque;
 use std::time::Instant;
 
 use shaketray_kernel::tiers::{FLAT_2D, HUGE_1D, HUGE_2D, LINE_1D, MAX_PARTICLES, METER_CAPACITY};
-use shaketray_kernel::{
-    AgglutinationMeter, Clock, Counters, Counts, Error, ExplicitState, Params, PhaseTimes,
-    PlacementReport, Species, Stopwatch, System, Tier,
-};
+use shaketray_kernel::{Counters, Counts, Error, Params, PlacementReport, Stopwatch, Tier};
 
+use crate::events::{Event, Outcome, Particle, Plan, Saved, Timing};
+use crate::schedule::{CheckpointClock, RunLoop};
 use crate::setup::Setup;
+use crate::systems::{particles_of, since, zeroed_system, LineRun, Model, Run, Start, TrayRun};
 use crate::Failure;
 
-/// One particle as drawn in a snapshot or written to a dump (1D: y = 0 and v_y = 0).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Particle {
-    pub species: Species,
-    /// Diameter, cm (the species').
-    pub diameter: f64,
-    /// Position in [0, W)^2, cm.
-    pub pos: [f64; 2],
-    /// Velocity, cm/s.
-    pub vel: [f64; 2],
-}
+/// The events of a run, in order (see [`Event`]). It ends after [`Event::Finished`],
+/// after [`Event::Stopped`], or after the first error.
+pub struct Events(Box<dyn Iterator<Item = Result<Event, Failure>>>);
 
-/// A state to start from instead of the random placement (2D) or the block (1D): read
-/// from a LAMMPS data file or dump frame (`run --from-lammps`). 1D: only `pos[i][0]` and
-/// `vel[i][0]` are used.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Initial {
-    pub species: Vec<Species>,
-    pub pos: Vec<[f64; 2]>,
-    pub vel: Vec<[f64; 2]>,
-    /// Step count n of the state (t = n dt).
-    pub step: u64,
-}
+impl Iterator for Events {
+    type Item = Result<Event, Failure>;
 
-impl Initial {
-    pub fn counts(&self) -> Counts {
-        let large = self
-            .species
-            .iter()
-            .filter(|s| **s == Species::Large)
-            .count();
-        Counts {
-            large,
-            small: self.species.len() - large,
-        }
+    fn next(&mut self) -> Option<Self::Item> {
+        self.0.next()
     }
 }
 
-/// What a run does besides its samples: snapshots, dumps, and where it starts.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Plan<'a> {
-    /// Snapshot times, s (rounded to steps; times past T, or before the start, are
-    /// ignored).
-    pub snapshot_times: &'a [f64],
-    /// Dump the particles every this many steps (at multiples of it, at the first step
-    /// and at the last).
-    pub dump_every: Option<u64>,
-    /// The state to start from (None: the random placement or the 1D block).
-    pub initial: Option<&'a Initial>,
-}
-
-/// A periodic sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Sample {
-    /// 2D: Phi(t) (Eq. 7).
-    Phi { step: u64, t: f64, phi: f64 },
-    /// 1D: the L span (x^L_{N_L} - x^L_1) mod W, its spacing span / (N_L - 1) (the
-    /// integrand of Eq. 8), and x_ave^L so far (None before tau).
-    Line {
-        step: u64,
-        t: f64,
-        span: f64,
-        spacing: f64,
-        x_ave: Option<f64>,
-    },
-}
-
-/// What a caller does with the observations. Every method has a do-nothing default.
-pub trait Observer {
-    fn placed(&mut self, _counts: Counts, _report: Option<&PlacementReport>) {}
-    fn sample(&mut self, _sample: &Sample) -> Result<(), Failure> {
-        Ok(())
-    }
-    fn snapshot(&mut self, _t: f64, _particles: &[Particle]) -> Result<(), Failure> {
-        Ok(())
-    }
-    /// A dump frame (see [`Plan::dump_every`]), after the step's samples and snapshot.
-    fn dump(&mut self, _step: u64, _t: f64, _particles: &[Particle]) -> Result<(), Failure> {
-        Ok(())
-    }
-    fn progress(&mut self, _step: u64, _end: u64) {}
-    /// Once, when the system is built (or restored and checked) and before the first
-    /// observation; `from` is the checkpoint the run continues from.
-    fn start(&mut self, _from: Option<&Saved>) -> Result<(), Failure> {
-        Ok(())
-    }
-    /// Asked at each event boundary before the end, after that step's observations:
-    /// whether to save a checkpoint there.
-    fn checkpoint_due(&mut self, _step: u64) -> bool {
-        false
-    }
-    /// The loop's state at a boundary where [`checkpoint_due`](Self::checkpoint_due) said
-    /// yes.
-    fn checkpoint(&mut self, _saved: &Saved) -> Result<(), Failure> {
-        Ok(())
-    }
-}
-
-/// Everything the run loop needs to continue from an event boundary bit-exactly: its state
-/// after the observations of `step` (which a continued run does not repeat).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Saved {
-    pub step: u64,
-    /// The kernel snapshot (`System::write_snapshot`).
-    pub system: Vec<u8>,
-    /// The 1D meter's saved state (`AgglutinationMeter::encode`); empty in 2D.
-    pub meter: Vec<u8>,
-    /// Where the neighbour list was built (`System::neighbour_reference`, D u64 per
-    /// particle, little-endian), so that the continued run rebuilds it at the same steps
-    /// and ends with the work counters of the run never stopped; empty: the list is built
-    /// where the particles stand (checkpoints of format version 1).
-    pub neighbours: Vec<u8>,
-    /// Snapshot times already taken (an index into the sorted snapshot steps).
-    pub next_snapshot: usize,
-    /// The Phi_av accumulators and the last Phi.
-    pub phi_sum: f64,
-    pub phi_count: u64,
-    pub phi_last: Option<f64>,
-    /// The 2D placement, reported once in the summary.
-    pub placement: Option<PlacementReport>,
-    /// Work counters summed over the segments so far (a restore starts the kernel's at 0).
-    pub neighbour_builds: u64,
-    pub neighbour_fallbacks: u64,
-    pub deepest_overlap_seen: f64,
-    /// Wall time of the segments so far, s.
-    pub wall_time_s: f64,
-}
-
-/// The kernel's counters of this segment on top of those of the segments before.
-fn combined(c: Counters, from: Option<&Saved>) -> Counters {
-    match from {
-        None => c,
-        Some(b) => Counters {
-            neighbour_builds: b.neighbour_builds + c.neighbour_builds,
-            neighbour_fallbacks: b.neighbour_fallbacks + c.neighbour_fallbacks,
-            deepest_overlap_seen: c.deepest_overlap_seen.max(b.deepest_overlap_seen),
-            ..c
-        },
-    }
-}
-
-/// Where a run's wall time went, s: the kernel's phases (timed by the kernel's clock hook,
-/// which changes no result) and the CLI's own. Of this process only: a run continued from
-/// a checkpoint counts from the resume.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Timing {
-    /// Building the initial state (the 2D placement, the 1D block) or restoring the
-    /// checkpoint's.
-    pub placement_s: f64,
-    /// The kernel's neighbour checks and list builds, contact forces, and integration.
-    pub phases: PhaseTimes,
-    /// Phi sampling (2D).
-    pub phi_s: f64,
-    /// The 1D meter and L-spacing samples.
-    pub meter_s: f64,
-    /// The observer's outputs: the series CSV lines, snapshot CSVs and pictures.
-    pub output_s: f64,
-    /// Checkpoints: the kernel snapshot and writing the file.
-    pub checkpoint_s: f64,
-    /// This process's wall time of the run, all of the above included.
-    pub wall_s: f64,
-}
-
-/// Seconds since `start`.
-fn since(start: Instant) -> f64 {
-    start.elapsed().as_secs_f64()
-}
-
-/// What a finished run reports.
-#[derive(Clone, Debug)]
-pub struct Outcome {
-    pub counts: Counts,
-    pub placement: Option<PlacementReport>,
-    pub steps: u64,
-    pub state_hash: u64,
-    /// 2D: Phi_av over (T - average_over, T], the samples it averages and the last Phi.
-    pub phi_av: Option<f64>,
-    pub phi_av_samples: u64,
-    pub phi_final: Option<f64>,
-    /// 1D: x_ave^L and the MSD over [tau, T] (sampled after every step), and how many
-    /// steps they average.
-    pub x_ave: Option<f64>,
-    pub msd: Option<f64>,
-    pub window_samples: u64,
-    pub counters: Counters,
-    pub wall_time_s: f64,
-    pub timing: Timing,
-}
-
-impl Outcome {
-    /// Particle-steps per second of wall time (placement included).
-    pub fn steps_per_second(&self) -> f64 {
-        self.steps as f64 / self.wall_time_s.max(1e-9)
-    }
-}
-
-/// Run `setup` to its end, with snapshots at the given times (rounded to steps; times
-/// past T are ignored). (Every command continues checkpoints now, through
-/// [`simulate_from`]; the tests run from t = 0.)
-#[cfg(test)]
-pub fn simulate(
-    setup: &Setup,
-    snapshot_times: &[f64],
-    observer: &mut dyn Observer,
-) -> Result<Outcome, Failure> {
-    simulate_from(setup, snapshot_times, observer, None)
-}
-
-/// [`simulate`], continuing from a checkpoint of the same setup and snapshot times when
-/// `from` is given.
-pub fn simulate_from(
-    setup: &Setup,
-    snapshot_times: &[f64],
-    observer: &mut dyn Observer,
-    from: Option<&Saved>,
-) -> Result<Outcome, Failure> {
-    let plan = Plan {
-        snapshot_times,
-        ..Plan::default()
-    };
-    simulate_plan(setup, &plan, observer, from)
-}
-
-/// [`simulate_from`] with dumps and a given initial state.
-pub fn simulate_plan(
-    setup: &Setup,
-    plan: &Plan<'_>,
-    observer: &mut dyn Observer,
-    from: Option<&Saved>,
-) -> Result<Outcome, Failure> {
+/// Make the run of `setup` and `plan`, continuing from `from` (a checkpoint of the same
+/// setup and plan) if given: the system is built, placed or restored and checked here, so
+/// an error comes before any event. Its events follow from the iterator.
+pub fn events(setup: &Setup, plan: &Plan<'_>, from: Option<&Saved>) -> Result<Events, Failure> {
+    let start = Instant::now();
     setup.check()?;
     let params = setup.params()?;
     let counts = match plan.initial {
@@ -266,22 +61,18 @@ pub fn simulate_plan(
     };
     // The kernel's capacity tiers (the C ABI's too).
     match tier_for(setup, total)? {
-        Tier::Flat2D => {
-            run_2d::<{ FLAT_2D.particles }, { FLAT_2D.cells }, { FLAT_2D.pairs }>(run, observer)
-        }
-        Tier::Huge2D => {
-            run_2d::<{ HUGE_2D.particles }, { HUGE_2D.cells }, { HUGE_2D.pairs }>(run, observer)
-        }
-        Tier::Line1D => {
-            run_1d::<{ LINE_1D.particles }, { LINE_1D.cells }, { LINE_1D.pairs }, METER_CAPACITY>(
-                run, observer,
-            )
-        }
-        Tier::Huge1D => {
-            run_1d::<{ HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs }, METER_CAPACITY>(
-                run, observer,
-            )
-        }
+        Tier::Flat2D => driven::<
+            TrayRun<{ FLAT_2D.particles }, { FLAT_2D.cells }, { FLAT_2D.pairs }>,
+        >(start, &run),
+        Tier::Huge2D => driven::<
+            TrayRun<{ HUGE_2D.particles }, { HUGE_2D.cells }, { HUGE_2D.pairs }>,
+        >(start, &run),
+        Tier::Line1D => driven::<
+            LineRun<{ LINE_1D.particles }, { LINE_1D.cells }, { LINE_1D.pairs }, METER_CAPACITY>,
+        >(start, &run),
+        Tier::Huge1D => driven::<
+            LineRun<{ HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs }, METER_CAPACITY>,
+        >(start, &run),
     }
 }
 
@@ -293,6 +84,13 @@ fn tier_for(setup: &Setup, total: usize) -> Result<Tier, Failure> {
             capacity: MAX_PARTICLES,
         },
     ))
+}
+
+/// The events of `run` on the model `M`.
+fn driven<M: Model + 'static>(start: Instant, run: &Run<'_>) -> Result<Events, Failure> {
+    let mut lp = run.run_loop()?;
+    let (model, how) = M::start(run, &mut lp)?;
+    Ok(Events(Box::new(Driver::new(model, lp, run, how, start))))
 }
 
 /// The state a run of `setup` starts from (the 2D placement, the 1D block), or, given a
@@ -337,609 +135,298 @@ pub fn state_of(setup: &Setup, snapshot: Option<&[u8]>) -> Result<(u64, Vec<Part
     }
 }
 
-/// What both run loops start from.
+/// What the segments before this one (up to the checkpoint it continues) add to its
+/// counters and wall time.
 #[derive(Clone, Copy)]
-struct Run<'a> {
-    setup: &'a Setup,
-    params: &'a Params,
+struct Earlier {
+    neighbour_builds: u64,
+    neighbour_fallbacks: u64,
+    deepest_overlap_seen: f64,
+    wall_time_s: f64,
+}
+
+impl Earlier {
+    fn of(from: Option<&Saved>) -> Earlier {
+        match from {
+            Some(s) => Earlier {
+                neighbour_builds: s.neighbour_builds,
+                neighbour_fallbacks: s.neighbour_fallbacks,
+                deepest_overlap_seen: s.deepest_overlap_seen,
+                wall_time_s: s.wall_time_s,
+            },
+            None => Earlier {
+                neighbour_builds: 0,
+                neighbour_fallbacks: 0,
+                deepest_overlap_seen: 0.0,
+                wall_time_s: 0.0,
+            },
+        }
+    }
+
+    /// The kernel's counters of this segment on top of those of the segments before.
+    fn counters(&self, c: Counters) -> Counters {
+        Counters {
+            neighbour_builds: self.neighbour_builds + c.neighbour_builds,
+            neighbour_fallbacks: self.neighbour_fallbacks + c.neighbour_fallbacks,
+            deepest_overlap_seen: c.deepest_overlap_seen.max(self.deepest_overlap_seen),
+            ..c
+        }
+    }
+}
+
+/// Where the loop stands at its event step `n`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stage {
+    /// Make the step's observations (not on the first step of a continued run: the run
+    /// it continues made them).
+    Observe {
+        repeat: bool,
+    },
+    /// The end, a checkpoint, or on.
+    Decide,
+    /// The front end has saved the checkpoint handed out: stop, or on.
+    Saved,
+    /// Step to the next event step.
+    Advance,
+    Done,
+}
+
+/// Whose time the front end spends after an event.
+#[derive(Clone, Copy)]
+enum Spent {
+    Output,
+    Checkpoint,
+}
+
+/// The run loop over one dimension's model, as an iterator of events.
+struct Driver<M> {
+    model: M,
+    lp: RunLoop,
+    n: u64,
+    stage: Stage,
+    /// The events of this step not handed out yet.
+    queue: VecDeque<Event>,
     counts: Counts,
-    plan: &'a Plan<'a>,
-    from: Option<&'a Saved>,
-}
-
-impl Run<'_> {
-    fn first_step(&self) -> u64 {
-        self.plan.initial.map_or(0, |i| i.step)
-    }
-
-    fn run_loop(&self) -> Result<RunLoop, Failure> {
-        let first = self.first_step();
-        if first >= self.setup.end_step() && self.plan.initial.is_some() {
-            return Err(Failure::Usage(format!(
-                "the initial state is at step {first} (t = {} s), not before the end of the \
-                 run (--t-end {} s)",
-                first as f64 * self.setup.dt,
-                self.setup.t_end
-            )));
-        }
-        Ok(RunLoop::new(self.setup, self.plan, first))
-    }
-}
-
-/// Load an initial state into a system.
-fn load<const D: usize, const N: usize, const G: usize, const P: usize>(
-    sys: &mut System<D, N, G, P>,
-    params: &Params,
-    initial: &Initial,
-) -> Result<(), Failure> {
-    let pos: Vec<[f64; D]> = initial
-        .pos
-        .iter()
-        .map(|p| core::array::from_fn(|a| p[a]))
-        .collect();
-    let vel: Vec<[f64; D]> = initial
-        .vel
-        .iter()
-        .map(|v| core::array::from_fn(|a| v[a]))
-        .collect();
-    let state = ExplicitState {
-        species: &initial.species,
-        positions: &pos,
-        velocities: &vel,
-        step: initial.step,
-    };
-    sys.init_explicit(params, &state).map_err(Failure::Kernel)
-}
-
-/// Why a checkpoint cannot continue this run (its checksum was fine, so a bug or a
-/// crafted file).
-fn refused(why: impl std::fmt::Display) -> Failure {
-    Failure::Io(format!("the checkpoint does not continue this run: {why}"))
-}
-
-/// Restore the system of a checkpoint and check that it is this run's.
-fn restore<const D: usize, const N: usize, const G: usize, const P: usize>(
-    sys: &mut System<D, N, G, P>,
-    run: &Run<'_>,
-    saved: &Saved,
-) -> Result<(), Failure> {
-    sys.restore_snapshot(&saved.system)
-        .map_err(|e| refused(format!("kernel snapshot: {e}")))?;
-    if sys.params() != run.params || sys.counts() != run.counts {
-        return Err(refused("other parameters or particle counts"));
-    }
-    if !saved.neighbours.is_empty() {
-        if saved.neighbours.len() != 8 * D * sys.len() {
-            return Err(refused(format!(
-                "{} bytes of neighbour reference for {} particles",
-                saved.neighbours.len(),
-                sys.len()
-            )));
-        }
-        let mut reference: Vec<[u64; D]> = saved
-            .neighbours
-            .chunks_exact(8 * D)
-            .map(|p| {
-                core::array::from_fn(|a| {
-                    u64::from_le_bytes(p[8 * a..8 * a + 8].try_into().expect("8 bytes"))
-                })
-            })
-            .collect();
-        sys.rebuild_neighbours_at(&mut reference)
-            .map_err(|e| refused(format!("neighbour reference: {e}")))?;
-    }
-    if sys.step_count() != saved.step {
-        return Err(refused(format!(
-            "step {} in the snapshot, {} in the checkpoint",
-            sys.step_count(),
-            saved.step
-        )));
-    }
-    Ok(())
-}
-
-/// The loop's state at step `n`, after its observations.
-fn save<const D: usize, const N: usize, const G: usize, const P: usize>(
-    sys: &System<D, N, G, P>,
-    meter: Vec<u8>,
-    lp: &RunLoop,
-    run: &Run<'_>,
     placement: Option<PlacementReport>,
+    earlier: Earlier,
+    clock: CheckpointClock,
+    stop: fn() -> Option<i32>,
     start: Instant,
-) -> Result<Saved, Failure> {
-    let mut system = vec![0; sys.snapshot_size()];
-    sys.write_snapshot(&mut system).map_err(Failure::Kernel)?;
-    let c = combined(sys.counters(), run.from);
-    let neighbours = sys
-        .neighbour_reference()
-        .iter()
-        .flatten()
-        .flat_map(|c| c.to_le_bytes())
-        .collect();
-    Ok(Saved {
-        step: sys.step_count(),
-        system,
-        meter,
-        neighbours,
-        next_snapshot: lp.next_snapshot,
-        phi_sum: lp.phi_sum,
-        phi_count: lp.phi_count,
-        phi_last: lp.phi_last,
-        placement,
-        neighbour_builds: c.neighbour_builds,
-        neighbour_fallbacks: c.neighbour_fallbacks,
-        deepest_overlap_seen: c.deepest_overlap_seen,
-        wall_time_s: wall_time(run.from, start),
-    })
+    timing: Timing,
+    /// The last event handed out whose consumer's time is counted, and when.
+    handed: Option<(Spent, Instant)>,
 }
 
-fn wall_time(from: Option<&Saved>, start: Instant) -> f64 {
-    from.map_or(0.0, |s| s.wall_time_s) + start.elapsed().as_secs_f64()
-}
-
-/// A system on the heap without passing through the stack.
-fn zeroed_system<const D: usize, const N: usize, const G: usize, const P: usize>(
-) -> Box<System<D, N, G, P>> {
-    // SAFETY: the kernel documents that an all-zero `System` is a valid empty system
-    // (every field is an integer, float or bool, and zero means "uninitialised").
-    unsafe { Box::<System<D, N, G, P>>::new_zeroed().assume_init() }
-}
-
-/// The event schedule and the accumulators of one run.
-struct RunLoop {
-    /// The first step (0, or that of the initial state) and the last.
-    first: u64,
-    end: u64,
-    sample_every: u64,
-    dump_every: Option<u64>,
-    snapshots: Vec<u64>,
-    next_snapshot: usize,
-    /// Phi_av takes samples with step + window > end.
-    average_window: u64,
-    phi_sum: f64,
-    phi_count: u64,
-    phi_last: Option<f64>,
-}
-
-impl RunLoop {
-    fn new(setup: &Setup, plan: &Plan<'_>, first: u64) -> RunLoop {
-        let end = setup.end_step();
-        let mut snapshots: Vec<u64> = plan
-            .snapshot_times
-            .iter()
-            .filter(|t| t.is_finite() && **t >= 0.0)
-            .map(|t| (t / setup.dt).round() as u64)
-            .filter(|&n| n >= first && n <= end)
-            .collect();
-        snapshots.sort_unstable();
-        snapshots.dedup();
-        RunLoop {
-            first,
-            end,
-            sample_every: ((setup.sample_every / setup.dt).round() as u64).max(1),
-            dump_every: plan.dump_every.map(|k| k.max(1)),
-            snapshots,
-            next_snapshot: 0,
-            average_window: (setup.average_over / setup.dt).round() as u64,
-            phi_sum: 0.0,
-            phi_count: 0,
-            phi_last: None,
+impl<M: Model> Driver<M> {
+    fn new(model: M, lp: RunLoop, run: &Run<'_>, how: Start, start: Instant) -> Self {
+        let n = model.step_count();
+        let mut queue = VecDeque::new();
+        let placement = match how {
+            Start::Resumed => run.from.and_then(|s| s.placement),
+            Start::Placed(report) => {
+                queue.push_back(Event::Placed {
+                    counts: run.counts,
+                    report,
+                });
+                report
+            }
+        };
+        let timing = Timing {
+            placement_s: since(start),
+            ..Timing::default()
+        };
+        Driver {
+            model,
+            lp,
+            n,
+            stage: Stage::Observe {
+                repeat: run.from.is_some(),
+            },
+            queue,
+            counts: run.counts,
+            placement,
+            earlier: Earlier::of(run.from),
+            clock: CheckpointClock::new(&run.plan.checkpoints, n, start),
+            stop: run.plan.checkpoints.stop,
+            start,
+            timing,
+            handed: None,
         }
     }
 
-    /// The next step after `n` at which something is observed.
-    fn next_event(&self, n: u64) -> u64 {
-        let sample = (n / self.sample_every + 1) * self.sample_every;
-        let snap = self
-            .snapshots
-            .get(self.next_snapshot)
-            .copied()
-            .unwrap_or(u64::MAX);
-        let dump = self.dump_every.map_or(u64::MAX, |k| (n / k + 1) * k);
-        sample.min(snap).min(dump).min(self.end)
-    }
-
-    fn is_dump(&self, n: u64) -> bool {
-        self.dump_every
-            .is_some_and(|k| n.is_multiple_of(k) || n == self.end || n == self.first)
-    }
-
-    fn is_sample(&self, n: u64) -> bool {
-        n.is_multiple_of(self.sample_every) || n == self.end
-    }
-
-    fn take_snapshot(&mut self, n: u64) -> bool {
-        if self.snapshots.get(self.next_snapshot) == Some(&n) {
-            self.next_snapshot += 1;
-            true
-        } else {
-            false
+    /// Move on by one stage, queueing its events.
+    fn turn(&mut self) -> Result<(), Failure> {
+        let n = self.n;
+        match self.stage {
+            Stage::Observe { repeat } => {
+                if !repeat {
+                    self.observe()?;
+                }
+                self.queue.push_back(Event::Progress {
+                    step: n,
+                    end: self.lp.end,
+                });
+                self.stage = Stage::Decide;
+            }
+            Stage::Decide => {
+                if n >= self.lp.end {
+                    let outcome = self.outcome();
+                    self.queue.push_back(Event::Finished(Box::new(outcome)));
+                    self.stage = Stage::Done;
+                } else if self.clock.due(n, (self.stop)().is_some()) {
+                    let started = Instant::now();
+                    let saved = self.save()?;
+                    self.timing.checkpoint_s += since(started);
+                    self.queue.push_back(Event::Checkpoint(Box::new(saved)));
+                    self.stage = Stage::Saved;
+                } else {
+                    self.stage = Stage::Advance;
+                }
+            }
+            Stage::Saved => {
+                self.clock.saved(n);
+                self.stage = match (self.stop)() {
+                    Some(signal) => {
+                        self.queue.push_back(Event::Stopped { signal, step: n });
+                        Stage::Done
+                    }
+                    None => Stage::Advance,
+                };
+            }
+            Stage::Advance => {
+                let next = self.lp.next_event(n);
+                let start = self.start;
+                let mut stopwatch = Stopwatch::start(|| since(start), &mut self.timing.phases);
+                self.model.advance(next - n, &mut stopwatch)?;
+                self.n = next;
+                self.stage = Stage::Observe { repeat: false };
+            }
+            Stage::Done => {}
         }
-    }
-
-    /// Take over a checkpoint's accumulators, checking that they fit this schedule.
-    fn resume(&mut self, saved: &Saved) -> Result<(), Failure> {
-        let n = saved.step;
-        let k = saved.next_snapshot;
-        let fits = n < self.end
-            && k <= self.snapshots.len()
-            && self.snapshots[..k].iter().all(|&s| s <= n)
-            && self.snapshots[k..].iter().all(|&s| s > n);
-        if !fits {
-            return Err(refused(format!(
-                "step {n} and {k} snapshots taken do not fit a run of {} steps with snapshots at \
-                 steps {:?}",
-                self.end, self.snapshots
-            )));
-        }
-        self.next_snapshot = k;
-        self.phi_sum = saved.phi_sum;
-        self.phi_count = saved.phi_count;
-        self.phi_last = saved.phi_last;
         Ok(())
     }
 
-    fn add_phi(&mut self, n: u64, phi: f64) {
-        if n + self.average_window > self.end {
-            self.phi_sum += phi;
-            self.phi_count += 1;
+    /// The observations of this step: its sample, then its snapshot, then its dump frame.
+    fn observe(&mut self) -> Result<(), Failure> {
+        let n = self.n;
+        if let Some(sample) = self.model.observe(&mut self.lp, n, &mut self.timing)? {
+            self.queue.push_back(Event::Sample(sample));
         }
-        self.phi_last = Some(phi);
-    }
-}
-
-fn particles_of<const D: usize, const N: usize, const G: usize, const P: usize>(
-    sys: &System<D, N, G, P>,
-) -> Vec<Particle> {
-    (0..sys.len())
-        .map(|i| {
-            let p = sys.position(i);
-            let v = sys.velocity(i);
-            let species = sys.species(i);
-            Particle {
-                species,
-                diameter: sys.params().species[species.index()].diameter,
-                pos: [p[0], if D == 2 { p[D - 1] } else { 0.0 }],
-                vel: [v[0], if D == 2 { v[D - 1] } else { 0.0 }],
+        let snapshot = self.lp.take_snapshot(n);
+        let dump = self.lp.is_dump(n);
+        if snapshot || dump {
+            let started = Instant::now();
+            let t = self.model.time();
+            let particles = self.model.particles();
+            match (snapshot, dump) {
+                (true, true) => {
+                    self.queue.push_back(Event::Snapshot {
+                        t,
+                        particles: particles.clone(),
+                    });
+                    self.queue.push_back(Event::Dump {
+                        step: n,
+                        t,
+                        particles,
+                    });
+                }
+                (true, false) => self.queue.push_back(Event::Snapshot { t, particles }),
+                _ => self.queue.push_back(Event::Dump {
+                    step: n,
+                    t,
+                    particles,
+                }),
             }
+            self.timing.output_s += since(started);
+        }
+        Ok(())
+    }
+
+    fn wall_time(&self) -> f64 {
+        self.earlier.wall_time_s + since(self.start)
+    }
+
+    /// The loop's state at this step, after its observations.
+    fn save(&self) -> Result<Saved, Failure> {
+        let [system, meter, neighbours] = self.model.save()?;
+        let c = self.earlier.counters(self.model.counters());
+        let lp = &self.lp;
+        Ok(Saved {
+            step: self.model.step_count(),
+            system,
+            meter,
+            neighbours,
+            next_snapshot: lp.next_snapshot,
+            phi_sum: lp.phi_sum,
+            phi_count: lp.phi_count,
+            phi_last: lp.phi_last,
+            placement: self.placement,
+            neighbour_builds: c.neighbour_builds,
+            neighbour_fallbacks: c.neighbour_fallbacks,
+            deepest_overlap_seen: c.deepest_overlap_seen,
+            wall_time_s: self.wall_time(),
         })
-        .collect()
-}
-
-/// What a run observes at its event steps, and how it steps between them: Phi in 2D, the
-/// L spacing and the agglutination meter in 1D.
-trait Observation<const D: usize> {
-    /// The samples of step `n` (the snapshots are taken by [`drive`]).
-    fn observe<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &mut System<D, N, G, P>,
-        lp: &mut RunLoop,
-        observer: &mut dyn Observer,
-        n: u64,
-    ) -> Result<(), Failure>;
-    /// State of its own for a checkpoint.
-    fn saved_state(&self) -> Result<Vec<u8>, Failure>;
-    /// Step `sys` by `steps`, timed by `clock`.
-    fn advance<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &mut System<D, N, G, P>,
-        steps: u64,
-        clock: &mut impl Clock,
-    ) -> Result<(), Error> {
-        sys.step_timed(steps, clock)
     }
-}
 
-/// The 2D observation: Phi on an M x M grid at each sample step.
-struct Phi {
-    m: usize,
-    seconds: f64,
-}
-
-impl Observation<2> for Phi {
-    fn observe<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &mut System<2, N, G, P>,
-        lp: &mut RunLoop,
-        observer: &mut dyn Observer,
-        n: u64,
-    ) -> Result<(), Failure> {
-        if lp.is_sample(n) {
-            let started = Instant::now();
-            let phi = sys.order_parameter(self.m).map_err(Failure::Kernel)?;
-            self.seconds += since(started);
-            lp.add_phi(n, phi);
-            observer.sample(&Sample::Phi {
-                step: n,
-                t: sys.time(),
-                phi,
-            })?;
+    fn outcome(&mut self) -> Outcome {
+        self.timing.wall_s = since(self.start);
+        let lp = &self.lp;
+        let (x_ave, msd, window_samples) = self.model.window();
+        Outcome {
+            counts: self.counts,
+            placement: self.placement,
+            steps: self.n,
+            state_hash: self.model.state_hash(),
+            phi_av: (lp.phi_count > 0).then(|| lp.phi_sum / lp.phi_count as f64),
+            phi_av_samples: lp.phi_count,
+            phi_final: lp.phi_last,
+            x_ave,
+            msd,
+            window_samples,
+            counters: self.earlier.counters(self.model.counters()),
+            wall_time_s: self.wall_time(),
+            timing: self.timing,
         }
-        Ok(())
-    }
-
-    fn saved_state(&self) -> Result<Vec<u8>, Failure> {
-        Ok(Vec::new())
     }
 }
 
-/// The 1D observation: the meter at every step of its window, the L spacing at each sample
-/// step (both only with two or more L particles).
-struct Line<const L: usize> {
-    meter: AgglutinationMeter<L>,
-    large: usize,
-    seconds: f64,
-    /// Whether the meter has seen the run's first state (the kernel's 1D driver samples
-    /// every later one as it steps).
-    sampled_first: bool,
-}
+impl<M: Model> Iterator for Driver<M> {
+    type Item = Result<Event, Failure>;
 
-impl<const L: usize> Observation<1> for Line<L> {
-    fn observe<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &mut System<1, N, G, P>,
-        lp: &mut RunLoop,
-        observer: &mut dyn Observer,
-        n: u64,
-    ) -> Result<(), Failure> {
-        if self.large < 2 {
-            return Ok(());
-        }
-        if !self.sampled_first {
-            let started = Instant::now();
-            self.meter.sample(&*sys).map_err(Failure::Kernel)?;
-            self.seconds += since(started);
-            self.sampled_first = true;
-        }
-        if lp.is_sample(n) {
-            let started = Instant::now();
-            let spacing = sys.large_spacing().map_err(Failure::Kernel)?;
-            self.seconds += since(started);
-            observer.sample(&Sample::Line {
-                step: n,
-                t: sys.time(),
-                span: spacing * (self.large - 1) as f64,
-                spacing,
-                x_ave: self.meter.mean_spacing(),
-            })?;
-        }
-        Ok(())
-    }
-
-    fn saved_state(&self) -> Result<Vec<u8>, Failure> {
-        let mut state = vec![0; self.meter.encoded_size()];
-        self.meter.encode(&mut state).map_err(Failure::Kernel)?;
-        Ok(state)
-    }
-
-    fn advance<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &mut System<1, N, G, P>,
-        steps: u64,
-        clock: &mut impl Clock,
-    ) -> Result<(), Error> {
-        if self.large < 2 {
-            return sys.step_timed(steps, clock);
-        }
-        // The kernel's 1D driver: the meter samples every step in the fused loop.
-        sys.step_with_meter(steps, &mut self.meter, clock)
-    }
-}
-
-/// The run loop both dimensions share: the observations and snapshots of each event step,
-/// progress, checkpoints when due, and the steps in between. Returns the final step.
-#[allow(clippy::too_many_arguments)]
-fn drive<const D: usize, const N: usize, const G: usize, const P: usize>(
-    sys: &mut System<D, N, G, P>,
-    lp: &mut RunLoop,
-    run: &Run<'_>,
-    observer: &mut dyn Observer,
-    report: Option<PlacementReport>,
-    start: Instant,
-    what: &mut impl Observation<D>,
-    timing: &mut Timing,
-) -> Result<u64, Failure> {
-    let mut n = sys.step_count();
-    // A continued run has made the observations of its first step already.
-    let mut observe = run.from.is_none();
-    let mut output = Timed {
-        inner: observer,
-        seconds: 0.0,
-    };
-    let clock = || since(start);
-    let result = loop {
-        if observe {
-            what.observe(sys, lp, &mut output, n)?;
-            let snapshot = lp.take_snapshot(n);
-            let dump = lp.is_dump(n);
-            if snapshot || dump {
-                let started = Instant::now();
-                let particles = particles_of(&*sys);
-                if snapshot {
-                    output.inner.snapshot(sys.time(), &particles)?;
-                }
-                if dump {
-                    output.inner.dump(n, sys.time(), &particles)?;
-                }
-                output.seconds += since(started);
+    fn next(&mut self) -> Option<Self::Item> {
+        if let Some((spent, at)) = self.handed.take() {
+            let seconds = since(at);
+            match spent {
+                Spent::Output => self.timing.output_s += seconds,
+                Spent::Checkpoint => self.timing.checkpoint_s += seconds,
             }
         }
-        observe = true;
-        output.inner.progress(n, lp.end);
-        if n >= lp.end {
-            break Ok(n);
-        }
-        if output.inner.checkpoint_due(n) {
-            let started = Instant::now();
-            let saved = save(&*sys, what.saved_state()?, lp, run, report, start)?;
-            output.inner.checkpoint(&saved)?;
-            timing.checkpoint_s += since(started);
-        }
-        let next = lp.next_event(n);
-        let mut stopwatch = Stopwatch::start(clock, &mut timing.phases);
-        what.advance(sys, next - n, &mut stopwatch)
-            .map_err(Failure::Kernel)?;
-        n = next;
-    };
-    timing.output_s += output.seconds;
-    result
-}
-
-/// The observer's samples, timed (the output they write: CSV lines).
-struct Timed<'a> {
-    inner: &'a mut dyn Observer,
-    seconds: f64,
-}
-
-impl Observer for Timed<'_> {
-    fn sample(&mut self, sample: &Sample) -> Result<(), Failure> {
-        let started = Instant::now();
-        let result = self.inner.sample(sample);
-        self.seconds += since(started);
-        result
-    }
-}
-
-fn run_2d<const N: usize, const G: usize, const P: usize>(
-    run: Run<'_>,
-    observer: &mut dyn Observer,
-) -> Result<Outcome, Failure> {
-    let start = Instant::now();
-    let setup = run.setup;
-    let mut sys = zeroed_system::<2, N, G, P>();
-    let mut lp = run.run_loop()?;
-    let mut timing = Timing::default();
-    let report = match (run.from, run.plan.initial) {
-        (Some(saved), _) => {
-            restore(&mut *sys, &run, saved)?;
-            lp.resume(saved)?;
-            saved.placement
-        }
-        (None, Some(initial)) => {
-            load(&mut *sys, run.params, initial)?;
-            observer.placed(run.counts, None);
-            None
-        }
-        (None, None) => {
-            let report = sys
-                .init_random(
-                    run.params,
-                    run.counts,
-                    setup.seed,
-                    &setup.settings().placement,
-                )
-                .map_err(Failure::Kernel)?;
-            observer.placed(run.counts, Some(&report));
-            Some(report)
-        }
-    };
-    timing.placement_s = since(start);
-    observer.start(run.from)?;
-    let mut phi = Phi {
-        m: setup.cells,
-        seconds: 0.0,
-    };
-    let n = drive(
-        &mut *sys,
-        &mut lp,
-        &run,
-        observer,
-        report,
-        start,
-        &mut phi,
-        &mut timing,
-    )?;
-    timing.phi_s = phi.seconds;
-    timing.wall_s = since(start);
-    Ok(Outcome {
-        counts: run.counts,
-        placement: report,
-        steps: n,
-        state_hash: sys.state_hash(),
-        phi_av: (lp.phi_count > 0).then(|| lp.phi_sum / lp.phi_count as f64),
-        phi_av_samples: lp.phi_count,
-        phi_final: lp.phi_last,
-        x_ave: None,
-        msd: None,
-        window_samples: 0,
-        counters: combined(sys.counters(), run.from),
-        wall_time_s: wall_time(run.from, start),
-        timing,
-    })
-}
-
-fn run_1d<const N: usize, const G: usize, const P: usize, const L: usize>(
-    run: Run<'_>,
-    observer: &mut dyn Observer,
-) -> Result<Outcome, Failure> {
-    let start = Instant::now();
-    let setup = run.setup;
-    let counts = run.counts;
-    let mut sys = zeroed_system::<1, N, G, P>();
-    let mut lp = run.run_loop()?;
-    let mut timing = Timing::default();
-    let meter = match run.from {
-        Some(saved) => {
-            restore(&mut *sys, &run, saved)?;
-            lp.resume(saved)?;
-            AgglutinationMeter::<L>::decode(&saved.meter)
-                .map_err(|e| refused(format!("1D meter: {e}")))?
-        }
-        None => {
-            match run.plan.initial {
-                Some(initial) => load(&mut *sys, run.params, initial)?,
-                None => sys
-                    .init_block(run.params, counts)
-                    .map_err(Failure::Kernel)?,
+        while self.queue.is_empty() {
+            if self.stage == Stage::Done {
+                return None;
             }
-            observer.placed(counts, None);
-            let settings = setup.settings();
-            AgglutinationMeter::<L>::new(settings.meter_start, settings.meter_end, setup.dt)
-                .map_err(Failure::Kernel)?
+            if let Err(e) = self.turn() {
+                self.stage = Stage::Done;
+                return Some(Err(e));
+            }
         }
-    };
-    timing.placement_s = since(start);
-    observer.start(run.from)?;
-    let mut line = Line {
-        meter,
-        large: counts.large,
-        seconds: 0.0,
-        sampled_first: run.from.is_some(),
-    };
-    let n = drive(
-        &mut *sys,
-        &mut lp,
-        &run,
-        observer,
-        None,
-        start,
-        &mut line,
-        &mut timing,
-    )?;
-    // The samples' own time (the L spacing, the first state) beside the driver's.
-    timing.meter_s = line.seconds;
-    timing.wall_s = since(start);
-    let meter = line.meter;
-    Ok(Outcome {
-        counts,
-        placement: None,
-        steps: n,
-        state_hash: sys.state_hash(),
-        phi_av: None,
-        phi_av_samples: 0,
-        phi_final: None,
-        x_ave: meter.mean_spacing(),
-        msd: meter.msd(),
-        window_samples: meter.samples(),
-        counters: combined(sys.counters(), run.from),
-        wall_time_s: wall_time(run.from, start),
-        timing,
-    })
+        let event = self.queue.pop_front()?;
+        self.handed = match event {
+            Event::Sample(_) | Event::Snapshot { .. } | Event::Dump { .. } => {
+                Some((Spent::Output, Instant::now()))
+            }
+            Event::Checkpoint(_) => Some((Spent::Checkpoint, Instant::now())),
+            _ => None,
+        };
+        Some(Ok(event))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::events::{Sample, Schedule};
+    use shaketray_kernel::System;
 
     fn tiny_2d() -> Setup {
         let mut s = Setup::paper(2);
@@ -1022,42 +509,75 @@ mod tests {
         check_split::<1, 256, 256, 2048>(|sys| sys.init_block(&p1, c1).unwrap(), 3000);
     }
 
-    /// Records every observation, and a checkpoint at every boundary.
-    #[derive(Default)]
-    struct Recorder {
-        log: Vec<String>,
-        saved: Vec<Saved>,
-        save: bool,
+    /// A plan with these snapshot times, a dump frame every 700 steps and `checkpoints`.
+    fn plan(times: &[f64], checkpoints: Schedule) -> Plan<'_> {
+        Plan {
+            snapshot_times: times,
+            dump_every: Some(700),
+            checkpoints,
+            ..Plan::default()
+        }
     }
 
-    impl Observer for Recorder {
-        fn sample(&mut self, s: &Sample) -> Result<(), Failure> {
-            self.log.push(match *s {
-                Sample::Phi { step, phi, .. } => format!("{step} {:x}", phi.to_bits()),
-                Sample::Line {
+    /// A checkpoint at every event step but the first.
+    fn every_step() -> Schedule {
+        Schedule {
+            every_steps: Some(1),
+            ..Schedule::default()
+        }
+    }
+
+    /// What a run hands out: every event but the checkpoints as a line of text (floats as
+    /// bits), the checkpoints, and the outcome if it finished.
+    struct Record {
+        log: Vec<String>,
+        saved: Vec<Saved>,
+        outcome: Option<Outcome>,
+        stopped: Option<(i32, u64)>,
+    }
+
+    fn record(setup: &Setup, plan: &Plan<'_>, from: Option<&Saved>) -> Result<Record, Failure> {
+        let mut r = Record {
+            log: Vec::new(),
+            saved: Vec::new(),
+            outcome: None,
+            stopped: None,
+        };
+        for event in events(setup, plan, from)? {
+            assert!(
+                r.outcome.is_none() && r.stopped.is_none(),
+                "an event after the last"
+            );
+            match event? {
+                Event::Placed { counts, report } => {
+                    r.log.push(format!("placed {counts:?} {report:?}"))
+                }
+                Event::Sample(Sample::Phi { step, phi, .. }) => {
+                    r.log.push(format!("{step} {:x}", phi.to_bits()))
+                }
+                Event::Sample(Sample::Line {
                     step,
                     spacing,
                     x_ave,
                     ..
-                } => format!(
+                }) => r.log.push(format!(
                     "{step} {:x} {:?}",
                     spacing.to_bits(),
                     x_ave.map(f64::to_bits)
-                ),
-            });
-            Ok(())
+                )),
+                Event::Snapshot { t, particles } => {
+                    r.log.push(format!("snapshot {t} {particles:?}"))
+                }
+                Event::Dump {
+                    step, particles, ..
+                } => r.log.push(format!("dump {step} {particles:?}")),
+                Event::Progress { step, end } => r.log.push(format!("progress {step}/{end}")),
+                Event::Checkpoint(saved) => r.saved.push(*saved),
+                Event::Stopped { signal, step } => r.stopped = Some((signal, step)),
+                Event::Finished(outcome) => r.outcome = Some(*outcome),
+            }
         }
-        fn snapshot(&mut self, t: f64, particles: &[Particle]) -> Result<(), Failure> {
-            self.log.push(format!("snapshot {t} {particles:?}"));
-            Ok(())
-        }
-        fn checkpoint_due(&mut self, _step: u64) -> bool {
-            self.save
-        }
-        fn checkpoint(&mut self, saved: &Saved) -> Result<(), Failure> {
-            self.saved.push(saved.clone());
-            Ok(())
-        }
+        Ok(r)
     }
 
     fn results(o: &Outcome) -> String {
@@ -1081,30 +601,21 @@ mod tests {
         )
     }
 
-    /// Continuing from any checkpoint gives the observations after it and the outcome of
-    /// the run that never stopped.
+    /// Continuing from any checkpoint hands out the events after it (from its step's
+    /// progress on) and ends with the outcome of the run that never stopped.
     fn check_resume(setup: &Setup, times: &[f64]) {
-        let mut whole = Recorder {
-            save: true,
-            ..Recorder::default()
-        };
-        let expected = simulate(setup, times, &mut whole).unwrap();
-        assert!(whole.saved.len() > 5, "{} checkpoints", whole.saved.len());
-        let total = whole.log.len();
+        let whole = record(setup, &plan(times, every_step()), None).unwrap();
+        let expected = whole.outcome.as_ref().expect("finished");
+        assert!(whole.saved.len() >= 5, "{} checkpoints", whole.saved.len());
         for saved in &whole.saved {
-            let mut rest = Recorder::default();
-            let got = simulate_from(setup, times, &mut rest, Some(saved)).unwrap();
+            let rest = record(setup, &plan(times, Schedule::default()), Some(saved)).unwrap();
+            let got = rest.outcome.as_ref().expect("finished");
+            assert_eq!(results(got), results(expected), "from step {}", saved.step);
+            let tail = &whole.log[whole.log.len() - rest.log.len()..];
+            assert_eq!(rest.log[..], *tail, "from step {}", saved.step);
             assert_eq!(
-                results(&got),
-                results(&expected),
-                "from step {}",
-                saved.step
-            );
-            assert_eq!(
-                rest.log[..],
-                whole.log[total - rest.log.len()..],
-                "from step {}",
-                saved.step
+                rest.log[0],
+                format!("progress {}/{}", saved.step, setup.end_step())
             );
             assert_eq!(got.placement, expected.placement);
         }
@@ -1122,24 +633,53 @@ mod tests {
         check_resume(&s, &[0.0, 0.1, 0.2]);
     }
 
+    /// A stop asked for before the first step: a checkpoint of step 0, then the stop, then
+    /// nothing; the run continued from that checkpoint is the whole run.
+    #[test]
+    fn a_stop_hands_out_a_checkpoint_then_ends() {
+        fn sigterm() -> Option<i32> {
+            Some(15)
+        }
+        let setup = tiny_2d();
+        let times = [0.1];
+        let stopping = Schedule {
+            stop: sigterm,
+            ..Schedule::default()
+        };
+        let stopped = record(&setup, &plan(&times, stopping), None).unwrap();
+        assert_eq!(stopped.stopped, Some((15, 0)));
+        assert!(stopped.outcome.is_none());
+        assert_eq!(stopped.saved.len(), 1);
+        assert_eq!(stopped.log.last().unwrap(), "progress 0/3000");
+        let whole = record(&setup, &plan(&times, Schedule::default()), None).unwrap();
+        let rest = record(
+            &setup,
+            &plan(&times, Schedule::default()),
+            Some(&stopped.saved[0]),
+        )
+        .unwrap();
+        assert_eq!(
+            results(rest.outcome.as_ref().unwrap()),
+            results(whole.outcome.as_ref().unwrap())
+        );
+        assert_eq!([&stopped.log[..], &rest.log[1..]].concat(), whole.log);
+    }
+
     #[test]
     fn a_checkpoint_of_another_run_is_refused() {
-        let mut rec = Recorder {
-            save: true,
-            ..Recorder::default()
-        };
         let setup = tiny_2d();
-        simulate(&setup, &[0.1], &mut rec).unwrap();
-        let saved = rec.saved[1].clone();
+        let times = [0.1];
+        let whole = record(&setup, &plan(&times, every_step()), None).unwrap();
+        let saved = whole.saved[1].clone();
         let mut other = setup.clone();
         other.mu_l = 0.5;
-        let e = simulate_from(&other, &[0.1], &mut Recorder::default(), Some(&saved));
+        let e = record(&other, &plan(&times, Schedule::default()), Some(&saved));
         assert!(matches!(e, Err(Failure::Io(m)) if m.contains("other parameters")));
         // Past the snapshot at step 1000 without having taken it.
-        let mut late = rec.saved[3].clone();
-        assert_eq!((late.step, late.next_snapshot), (1500, 1));
+        let mut late = whole.saved.iter().find(|s| s.step == 1500).unwrap().clone();
+        assert_eq!(late.next_snapshot, 1);
         late.next_snapshot = 0;
-        let e = simulate_from(&setup, &[0.1], &mut Recorder::default(), Some(&late));
+        let e = record(&setup, &plan(&times, Schedule::default()), Some(&late));
         assert!(matches!(e, Err(Failure::Io(m)) if m.contains("do not fit")));
     }
 }

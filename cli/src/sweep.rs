@@ -29,12 +29,13 @@ use shaketray_kernel::rng::SplitMix64;
 use shaketray_kernel::Error as KernelError;
 
 use crate::checkpoint::{self, Checkpoint, SeriesMark};
+use crate::events::{Event, Outcome, Particle, Plan, Sample, Saved, Schedule};
 use crate::files::{create_dir, json_bytes, read_json, write_atomic, write_json};
 use crate::plot::{Axis, Cell, Figure, Format, HeatMap, Outline};
 use crate::progress::{clock, Style};
 use crate::run::{snapshot_csv, CountsJson, ModelArgs, Results};
 use crate::setup::{axis_label, Setup, AXES};
-use crate::simulate::{simulate_from, Observer, Particle, Sample, Saved};
+use crate::simulate::{self, Events};
 use crate::Failure;
 
 /// The paper's grids.
@@ -624,76 +625,61 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     h.finish()
 }
 
-/// When and where a running point saves its checkpoints (the schedule of `run`'s).
-struct Saving {
+/// What a running point keeps of its events (Phi every second, the final particles), and
+/// where it saves the checkpoints handed out (`checkpoints/<key>/`).
+struct PointWriter {
+    /// Steps between the kept Phi values (1 s), and the last step.
+    every: u64,
+    end: u64,
+    series: Vec<[f64; 2]>,
+    state: Option<Vec<Particle>>,
     dir: PathBuf,
     key: String,
     dt: f64,
     arguments: Json,
-    every: Option<Duration>,
-    every_steps: Option<u64>,
-    /// The step and the time of the last checkpoint (or of the start).
-    last: (u64, Instant),
-    /// The step of the last look at the clock.
-    last_clock: u64,
 }
 
-/// Collects what a sweep point keeps: Phi every second and the final particles; saves
-/// its checkpoints.
-struct PointObserver {
-    every: u64,
-    series: Vec<[f64; 2]>,
-    end: u64,
-    state: Option<Vec<Particle>>,
-    saving: Saving,
-}
+impl PointWriter {
+    /// Consume the point's events; its outcome, or why it stopped.
+    fn write(&mut self, events: Events) -> Result<Outcome, Failure> {
+        for event in events {
+            match event? {
+                Event::Sample(s) => self.sample(&s),
+                Event::Snapshot { particles, .. } => self.state = Some(particles),
+                Event::Checkpoint(saved) => self.checkpoint(*saved)?,
+                Event::Stopped { signal, step } => {
+                    return Err(Failure::Stopped {
+                        signal,
+                        message: format!(
+                            "{} at t = {} s (step {step})",
+                            self.key,
+                            fmt_t(step as f64 * self.dt)
+                        ),
+                    })
+                }
+                Event::Finished(outcome) => return Ok(*outcome),
+                Event::Placed { .. } | Event::Dump { .. } | Event::Progress { .. } => {}
+            }
+        }
+        Err(Failure::Io("the run loop ended early".into()))
+    }
 
-impl Observer for PointObserver {
-    fn sample(&mut self, s: &Sample) -> Result<(), Failure> {
+    fn sample(&mut self, s: &Sample) {
         if let Sample::Phi { step, t, phi } = *s {
             if step.is_multiple_of(self.every) || step == self.end {
                 self.series.push([t, phi]);
             }
         }
-        Ok(())
     }
-    fn snapshot(&mut self, _t: f64, particles: &[Particle]) -> Result<(), Failure> {
-        self.state = Some(particles.to_vec());
-        Ok(())
-    }
-    fn start(&mut self, from: Option<&Saved>) -> Result<(), Failure> {
-        if let Some(saved) = from {
-            self.saving.last = (saved.step, Instant::now());
-            self.saving.last_clock = saved.step;
-        }
-        Ok(())
-    }
-    fn checkpoint_due(&mut self, step: u64) -> bool {
-        let s = &mut self.saving;
-        if crate::stop::requested().is_some() {
-            return true;
-        }
-        let (at, when) = s.last;
-        if s.every_steps.is_some_and(|k| step >= at + k) {
-            return true;
-        }
-        match s.every {
-            Some(every) if step >= s.last_clock + 64 => {
-                s.last_clock = step;
-                when.elapsed() >= every
-            }
-            _ => false,
-        }
-    }
-    fn checkpoint(&mut self, saved: &Saved) -> Result<(), Failure> {
-        let s = &mut self.saving;
+
+    fn checkpoint(&self, saved: Saved) -> Result<(), Failure> {
         // The series first: a kill between the two leaves the previous checkpoint, which
         // covers the start of the new series.
         let csv = series_csv(&self.series);
         let c = Checkpoint {
             shaketray: env!("CARGO_PKG_VERSION").into(),
-            arguments: s.arguments.clone(),
-            saved: saved.clone(),
+            arguments: self.arguments.clone(),
+            saved,
             series: SeriesMark {
                 bytes: csv.len() as u64,
                 fnv1a: fnv1a(csv.as_bytes()),
@@ -701,25 +687,11 @@ impl Observer for PointObserver {
             snapshots: Vec::new(),
         };
         let write = || -> Result<(), Failure> {
-            write_atomic(&s.dir.join(SERIES), csv.as_bytes())?;
-            checkpoint::write(&s.dir, &c, s.dt)
+            write_atomic(&self.dir.join(SERIES), csv.as_bytes())?;
+            checkpoint::write(&self.dir, &c, self.dt)
         };
         // Once more if another process removed the empty checkpoints/ folder meanwhile.
-        write().or_else(|_| write())?;
-        s.last = (saved.step, Instant::now());
-        s.last_clock = saved.step;
-        if let Some(signal) = crate::stop::requested() {
-            return Err(Failure::Stopped {
-                signal,
-                message: format!(
-                    "{} at t = {} s (step {})",
-                    s.key,
-                    fmt_t(saved.step as f64 * s.dt),
-                    saved.step
-                ),
-            });
-        }
-        Ok(())
+        write().or_else(|_| write())
     }
 }
 
@@ -831,23 +803,26 @@ fn run_point(
         None => (None, Vec::new()),
     };
     let earlier = saved.as_ref().map_or(0.0, |s| s.wall_time_s);
-    let mut obs = PointObserver {
-        every: ((1.0 / setup.dt).round() as u64).max(1),
-        series,
-        end: setup.end_step(),
-        state: None,
-        saving: Saving {
-            dir: ckdir,
-            key: key.into(),
-            dt: setup.dt,
-            arguments,
+    let plan = Plan {
+        snapshot_times: &snaps,
+        checkpoints: Schedule {
             every: opt.checkpoint_every,
             every_steps: opt.checkpoint_every_steps,
-            last: (0, Instant::now()),
-            last_clock: 0,
+            stop: crate::stop::requested,
         },
+        ..Plan::default()
     };
-    let outcome = simulate_from(setup, &snaps, &mut obs, saved.as_ref());
+    let mut w = PointWriter {
+        every: ((1.0 / setup.dt).round() as u64).max(1),
+        end: setup.end_step(),
+        series,
+        state: None,
+        dir: ckdir,
+        key: key.into(),
+        dt: setup.dt,
+        arguments,
+    };
+    let outcome = simulate::events(setup, &plan, saved.as_ref()).and_then(|e| w.write(e));
     let point: BTreeMap<String, f64> = spec
         .axes
         .iter()
@@ -869,8 +844,8 @@ fn run_point(
         Ok(o) => {
             r.counts = Some(o.counts.into());
             r.results = Some(Results::of(&o));
-            r.phi_series = obs.series;
-            if let Some(state) = &obs.state {
+            r.phi_series = w.series;
+            if let Some(state) = &w.state {
                 write_atomic(
                     &dir.join("states").join(format!("{key}.csv")),
                     snapshot_csv(state).as_bytes(),
