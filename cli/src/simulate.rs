@@ -20,12 +20,12 @@ use std::collections::VecDeque;
 use std::time::Instant;
 
 use shaketray_kernel::tiers::{FLAT_2D, HUGE_1D, HUGE_2D, LINE_1D, MAX_PARTICLES, METER_CAPACITY};
-use shaketray_kernel::{Counters, Counts, Error, Params, PlacementReport, Stopwatch, Tier};
+use shaketray_kernel::{Counters, Counts, Error, Params, PlacementReport, Stopwatch, System, Tier};
 
 use crate::events::{Event, Outcome, Particle, Plan, Saved, Timing};
 use crate::schedule::{CheckpointClock, RunLoop};
 use crate::setup::Setup;
-use crate::systems::{particles_of, since, zeroed_system, LineRun, Model, Run, Start, TrayRun};
+use crate::systems::{particles_of, since, LineRun, Model, Run, Start, TrayRun};
 use crate::Failure;
 
 /// The events of a run, in order (see [`Event`]). It ends after [`Event::Finished`],
@@ -105,7 +105,7 @@ pub fn state_of(setup: &Setup, snapshot: Option<&[u8]>) -> Result<(u64, Vec<Part
         counts: Counts,
         snapshot: Option<&[u8]>,
     ) -> Result<(u64, Vec<Particle>), Failure> {
-        let mut sys = zeroed_system::<D, N, G, P>();
+        let mut sys = System::<D, N, G, P>::new_boxed();
         match snapshot {
             Some(bytes) => sys
                 .restore_snapshot(bytes)
@@ -468,11 +468,11 @@ mod tests {
         init: impl Fn(&mut System<D, N, G, P>),
         total: u64,
     ) {
-        let mut whole = zeroed_system::<D, N, G, P>();
+        let mut whole = System::<D, N, G, P>::new_boxed();
         init(&mut whole);
         whole.step(total).unwrap();
         for seed in [1, 2, 3] {
-            let mut sys = zeroed_system::<D, N, G, P>();
+            let mut sys = System::<D, N, G, P>::new_boxed();
             init(&mut sys);
             let plan = chunks(seed, total, 700);
             let half = plan.len() / 2;
@@ -480,7 +480,7 @@ mod tests {
                 if i == half {
                     let mut buf = vec![0; sys.snapshot_size()];
                     sys.write_snapshot(&mut buf).unwrap();
-                    sys = zeroed_system::<D, N, G, P>();
+                    sys = System::<D, N, G, P>::new_boxed();
                     sys.restore_snapshot(&buf).unwrap();
                 }
                 sys.step(k).unwrap();

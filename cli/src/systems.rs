@@ -94,7 +94,7 @@ impl<const N: usize, const G: usize, const P: usize> Model for TrayRun<N, G, P> 
     /// The tray of `run`: its checkpoint's, the given initial state, or the random
     /// placement.
     fn start(run: &Run<'_>, lp: &mut RunLoop) -> Result<(Self, Start), Failure> {
-        let mut sys = zeroed_system::<2, N, G, P>();
+        let mut sys = System::<2, N, G, P>::new_boxed();
         let start = match (run.from, run.plan.initial) {
             (Some(saved), _) => {
                 restore(&mut *sys, run, saved)?;
@@ -191,7 +191,7 @@ impl<const N: usize, const G: usize, const P: usize, const L: usize> Model for L
     /// block with a new meter.
     fn start(run: &Run<'_>, lp: &mut RunLoop) -> Result<(Self, Start), Failure> {
         let setup = run.setup;
-        let mut sys = zeroed_system::<1, N, G, P>();
+        let mut sys = System::<1, N, G, P>::new_boxed();
         let (meter, start) = match run.from {
             Some(saved) => {
                 restore(&mut *sys, run, saved)?;
@@ -305,14 +305,6 @@ impl<const N: usize, const G: usize, const P: usize, const L: usize> Model for L
 /// Seconds since `start`.
 pub fn since(start: Instant) -> f64 {
     start.elapsed().as_secs_f64()
-}
-
-/// A system on the heap without passing through the stack.
-pub fn zeroed_system<const D: usize, const N: usize, const G: usize, const P: usize>(
-) -> Box<System<D, N, G, P>> {
-    // SAFETY: the kernel documents that an all-zero `System` is a valid empty system
-    // (every field is an integer, float or bool, and zero means "uninitialised").
-    unsafe { Box::<System<D, N, G, P>>::new_zeroed().assume_init() }
 }
 
 /// The particles as a snapshot draws them and a dump writes them.

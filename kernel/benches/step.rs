@@ -15,15 +15,10 @@ type Line = System<1, 256, 256, 1536>;
 /// Steps per measured call.
 const STEPS: u64 = 10;
 
-fn boxed<T>() -> Box<T> {
-    // SAFETY: an all-zero `System` is a valid empty system (documented on `System`).
-    unsafe { Box::<T>::new_zeroed().assume_init() }
-}
-
 /// The paper's 2D system at (rho_L, rho_S), seed 1, after 2,000 steps of warm-up so that
 /// the contacts are those of a running system, not of the relaxed start.
 fn warmed(rho_l: f64, rho_s: f64) -> Box<Paper2D> {
-    let mut sys = boxed::<Paper2D>();
+    let mut sys = Paper2D::new_boxed();
     warm_up(&mut sys, 40.0, rho_l, rho_s);
     sys
 }
@@ -61,7 +56,7 @@ fn step_2d(c: &mut Criterion) {
 fn step_2d_settled(c: &mut Criterion) {
     let mut group = c.benchmark_group("step_2d_settled_0.30_0.25");
     let mut start = warmed(0.30, 0.25);
-    let mut settled = boxed::<Paper2D>();
+    let mut settled = Paper2D::new_boxed();
     settled
         .restore_snapshot(include_bytes!(
             "../../benches/fixtures/settled-0.30-0.25-t130.snap"
@@ -80,7 +75,7 @@ fn size_scan(c: &mut Criterion) {
     let mut group = c.benchmark_group("size_scan_0.30_0.25");
     group.sample_size(20);
     for w in [40.0, 80.0, 160.0, 240.0, 250.0] {
-        let mut sys = boxed::<Large2D>();
+        let mut sys = Large2D::new_boxed();
         warm_up(&mut sys, w, 0.30, 0.25);
         group.throughput(Throughput::Elements(STEPS * sys.len() as u64));
         group.bench_function(
@@ -92,7 +87,7 @@ fn size_scan(c: &mut Criterion) {
 }
 
 fn step_1d(c: &mut Criterion) {
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     line.init_block(
         &Params::paper_1d(),
         Counts {

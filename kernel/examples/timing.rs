@@ -22,11 +22,6 @@ use std::time::Instant;
 /// Up to 131,072 particles (W = 240 at the paper's densities needs 95,328).
 type Big = System<2, 131072, 131072, 786432>;
 
-fn boxed() -> Box<Big> {
-    // SAFETY: an all-zero `System` is a valid empty system (documented on `System`).
-    unsafe { Box::<Big>::new_zeroed().assume_init() }
-}
-
 fn fail(msg: &str) -> ! {
     eprintln!("error: {msg}");
     std::process::exit(2);
@@ -73,7 +68,7 @@ fn placed(a: &[String]) -> (Box<Big>, String) {
     let seed: u64 = a[2]
         .parse()
         .unwrap_or_else(|_| fail("SEED must be an integer"));
-    let mut sys = boxed();
+    let mut sys = Big::new_boxed();
     let t0 = Instant::now();
     let report = sys
         .init_random(&params, counts, seed, &PlacementOptions::default())
@@ -135,7 +130,7 @@ fn settle(a: &[String]) {
 
 fn restored(path: &str) -> Box<Big> {
     let buf = std::fs::read(path).unwrap_or_else(|e| fail(&format!("{path}: {e}")));
-    let mut sys = boxed();
+    let mut sys = Big::new_boxed();
     sys.restore_snapshot(&buf)
         .unwrap_or_else(|e| fail(&format!("{path}: {e}")));
     sys
@@ -206,7 +201,7 @@ fn run(path: &str, steps: u64) {
     }
     let mut params = Params::paper_2d();
     params.box_size = w.unwrap_or_else(|| fail("no xlo xhi line"));
-    let mut sys = boxed();
+    let mut sys = Big::new_boxed();
     if let Ok(skin) = std::env::var("SHAKETRAY_SKIN") {
         sys.set_neighbour_skin(
             skin.parse()

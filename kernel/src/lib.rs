@@ -25,12 +25,16 @@
 //! assert!((-1.0..=1.0).contains(&phi));
 //! ```
 #![no_std]
-#![forbid(unsafe_code)]
+// The one unsafe block is `System::new_boxed` (feature `alloc`), allowed where it stands.
+#![deny(unsafe_code)]
 #![warn(missing_debug_implementations)]
 // `!(x > 0.0)` is deliberate throughout: unlike `x <= 0.0` it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 // Loops over the D axes index several [f64; D] arrays at once; an index reads best.
 #![allow(clippy::needless_range_loop)]
+
+#[cfg(feature = "alloc")]
+extern crate alloc;
 
 pub mod clock;
 pub mod contact;

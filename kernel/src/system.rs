@@ -105,6 +105,30 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// The neighbour-pair capacity `P`.
     pub const PAIR_CAPACITY: usize = P;
 
+    /// An empty, uninitialised system, made directly in zeroed heap memory (feature
+    /// `alloc`), so that a system of any capacity never passes through the stack. The
+    /// same system as [`System::new`] (whose value is all zero bytes: see "Validity when
+    /// zeroed" above; `kernel/tests/boxed.rs` checks it).
+    #[cfg(feature = "alloc")]
+    #[allow(unsafe_code)]
+    pub fn new_boxed() -> alloc::boxed::Box<Self> {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::DIMENSION_OK;
+        let layout = core::alloc::Layout::new::<Self>();
+        // SAFETY: the layout is not zero-sized (a `System` holds its `Params` whatever
+        // N, G and P are); a null pointer is handed to `handle_alloc_error`; otherwise the
+        // block is zeroed, of this layout and owned by nobody else, and an all-zero
+        // `System` is a valid empty system (integers, floats and bools only), so the Box
+        // owns a valid value and frees it with the same layout.
+        unsafe {
+            let memory = alloc::alloc::alloc_zeroed(layout).cast::<Self>();
+            if memory.is_null() {
+                alloc::alloc::handle_alloc_error(layout);
+            }
+            alloc::boxed::Box::from_raw(memory)
+        }
+    }
+
     /// An empty, uninitialised system (all zero).
     pub const fn new() -> Self {
         #[allow(clippy::let_unit_value)]
@@ -1194,5 +1218,77 @@ mod tests {
         check::<2, 1024, 1024, 8192>();
         check::<2, 4096, 2048, 32768>();
         check::<1, 256, 256, 2048>();
+    }
+}
+
+/// `new_boxed` hands out zeroed memory as a `System`, which is only right because every
+/// field of the empty system, `System::new()`, is all zero bytes. Read field by field (the
+/// padding between them is never read: it holds no value).
+#[cfg(test)]
+#[allow(unsafe_code)]
+mod zero_bytes {
+    use super::System;
+    use core::mem::{offset_of, size_of, size_of_val};
+
+    fn nonzero_fields<const D: usize, const N: usize, const G: usize, const P: usize>(
+    ) -> heapless::Vec<&'static str, 32> {
+        extern crate std;
+        let sys = std::boxed::Box::new(System::<D, N, G, P>::new());
+        let base = (&*sys as *const System<D, N, G, P>).cast::<u8>();
+        let mut nonzero = heapless::Vec::new();
+        let mut covered = 0;
+        macro_rules! check {
+            ($($field:ident),* $(,)?) => {$(
+                let (at, len) = (offset_of!(System<D, N, G, P>, $field), size_of_val(&sys.$field));
+                // SAFETY: `at..at + len` are the bytes of the initialised field `$field` of
+                // the live value behind `base`; the nested types (`Params`, `Torus`,
+                // `PairLaw`, `Neighbours` and `Counters` of even capacities) hold only
+                // 8-byte values and arrays of u32 in pairs, so no padding within them.
+                let bytes = unsafe { core::slice::from_raw_parts(base.add(at), len) };
+                covered += len;
+                if bytes.iter().any(|&b| b != 0) {
+                    nonzero.push(stringify!($field)).unwrap();
+                }
+            )*};
+        }
+        check!(
+            params,
+            torus,
+            laws,
+            max_reach,
+            half_dt_over_mass,
+            skin,
+            skin_setting,
+            overlap_limit,
+            max_move,
+            drift_shift,
+            dt_per_quantum,
+            quantum_cm,
+            len,
+            step,
+            ready,
+            species,
+            pos,
+            vel,
+            force,
+            nbr,
+            counters,
+        );
+        // Every field is listed: they leave less than a word of padding after each of the
+        // three small ones (`drift_shift`, `ready`, `species`), so a field left off shows.
+        let size = size_of::<System<D, N, G, P>>();
+        assert!(
+            size - covered < 24,
+            "{} of {size} bytes in no listed field",
+            size - covered
+        );
+        nonzero
+    }
+
+    #[test]
+    fn every_field_of_the_empty_system_is_zero_bytes() {
+        assert_eq!(nonzero_fields::<2, 64, 64, 384>(), [] as [&str; 0]);
+        assert_eq!(nonzero_fields::<1, 64, 64, 384>(), [] as [&str; 0]);
+        assert_eq!(nonzero_fields::<2, 8, 8, 8>(), [] as [&str; 0]);
     }
 }

@@ -2,7 +2,7 @@
 //! restitution coefficients.
 
 mod common;
-use common::{boxed, Line};
+use common::Line;
 use shaketray_kernel::{ExplicitState, Params, Species};
 
 #[test]
@@ -52,7 +52,7 @@ fn measured_restitution(a: Species, b: Species, dt: f64) -> f64 {
         velocities: &[[v0 * 0.5], [-v0 * 0.5]],
         step: 0,
     };
-    let mut sys = boxed::<Line>();
+    let mut sys = Line::new_boxed();
     sys.init_explicit(&params, &state).unwrap();
     // Long enough to approach, collide (a few ms) and separate.
     let steps = ((gap / v0 + 0.05) / dt) as u64;

@@ -1,7 +1,7 @@
 //! Typed errors with readable messages, and no silent carrying on.
 
 mod common;
-use common::{boxed, Line, Small2D};
+use common::{Line, Small2D};
 use shaketray_kernel::{Counts, Error, ExplicitState, Params, PlacementOptions, Species};
 
 #[test]
@@ -21,7 +21,7 @@ fn coarse_time_step_is_refused_with_the_contact_time() {
 
 #[test]
 fn capacity_is_an_error_not_a_panic() {
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     let err = sys.init_random(
         &Params::paper_2d(),
         Counts {
@@ -56,7 +56,7 @@ fn unreachable_density_is_a_clear_error() {
     let mut small = Params::paper_2d();
     small.box_size = 6.0;
     let counts = small.counts_for_area_fractions(0.44, 0.45).unwrap();
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     let options = PlacementOptions {
         max_iterations: 3000,
         ..PlacementOptions::default()
@@ -91,7 +91,7 @@ fn placement_meets_the_tolerance_at_the_densest_grid_points() {
     p.box_size = 20.0;
     for (rl, rs) in [(0.05, 0.80), (0.30, 0.55), (0.80, 0.05)] {
         let counts = p.counts_for_area_fractions(rl, rs).unwrap();
-        let mut sys = boxed::<common::Paper2D>();
+        let mut sys = common::Paper2D::new_boxed();
         let report = sys
             .init_random(&p, counts, 1, &PlacementOptions::default())
             .unwrap();
@@ -132,7 +132,7 @@ fn placement_meets_the_tolerance_at_the_densest_grid_points() {
 #[test]
 fn explicit_state_is_checked() {
     let p = Params::paper_2d();
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     let mismatch = ExplicitState {
         species: &[Species::Large],
         positions: &[],
@@ -203,7 +203,7 @@ fn a_blow_up_is_reported_and_the_system_stops() {
     // Two S particles flying at each other at 4.5 m/s each (0.045 cm a step, inside the
     // move limit): the spring cannot stop them before they overlap past the limit.
     let p = Params::paper_2d();
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     let pair = ExplicitState {
         species: &[Species::Small, Species::Small],
         positions: &[[5.0, 5.0], [6.0, 5.0]],
@@ -224,7 +224,7 @@ fn a_blow_up_is_reported_and_the_system_stops() {
     );
     // Far faster they would tunnel through each other in one step: refused as a move
     // past a tenth of the contact distance.
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     let p = Params::paper_1d();
     let fast = ExplicitState {
         species: &[Species::Small, Species::Small],
@@ -286,12 +286,12 @@ fn snapshot_with(sys: &Small2D, offset: usize, value: f64) -> Vec<u8> {
 fn a_snapshot_brings_no_setting_a_setter_would_refuse() {
     let mut p = Params::paper_2d();
     p.box_size = 10.0;
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     let counts = Counts { large: 4, small: 8 };
     sys.init_random(&p, counts, 1, &PlacementOptions::default())
         .unwrap();
     let hash = sys.state_hash();
-    let mut other = boxed::<Small2D>();
+    let mut other = Small2D::new_boxed();
     // The overlap limit: (0, 1), as set_overlap_limit and the C ABI require.
     for limit in [1.0, 1.5, 0.0, f64::NAN] {
         assert!(sys.set_overlap_limit(limit).is_err(), "{limit}");
@@ -327,7 +327,7 @@ fn a_skin_too_large_for_the_box_is_an_error_not_a_clamp() {
     p.box_size = 10.0;
     let counts = Counts { large: 4, small: 8 };
     let options = PlacementOptions::default();
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     sys.init_random(&p, counts, 1, &options).unwrap();
     let before = (sys.neighbour_skin(), sys.state_hash());
     // Used to be cut to 2 cm without a word.
@@ -343,7 +343,7 @@ fn a_skin_too_large_for_the_box_is_an_error_not_a_clamp() {
     assert_eq!((sys.neighbour_skin(), sys.state_hash()), before);
     sys.step(5).unwrap();
     // Set before any params: kept, and refused by the init whose box is too small.
-    let mut fresh = boxed::<Small2D>();
+    let mut fresh = Small2D::new_boxed();
     fresh.set_neighbour_skin(3.0).unwrap();
     let e = fresh.init_random(&p, counts, 1, &options).unwrap_err();
     assert_eq!(
@@ -361,7 +361,7 @@ fn a_skin_too_large_for_the_box_is_an_error_not_a_clamp() {
 
 #[test]
 fn a_new_state_derives_the_automatic_skin_from_its_own_diameters() {
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     let options = PlacementOptions::default();
     let counts = Counts { large: 2, small: 2 };
     let p = Params::paper_2d();
@@ -372,7 +372,7 @@ fn a_new_state_derives_the_automatic_skin_from_its_own_diameters() {
     sys.init_random(&big, counts, 1, &options).unwrap();
     // Used to keep 0.35 cm, the skin of the first state's diameters.
     assert_eq!(sys.neighbour_skin(), 0.7);
-    let mut twin = boxed::<Small2D>();
+    let mut twin = Small2D::new_boxed();
     twin.init_random(&big, counts, 1, &options).unwrap();
     assert_eq!(twin.neighbour_skin(), sys.neighbour_skin());
 }
@@ -380,7 +380,7 @@ fn a_new_state_derives_the_automatic_skin_from_its_own_diameters() {
 #[test]
 fn a_step_past_the_largest_step_count_is_refused() {
     let p = Params::paper_2d();
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     let one = ExplicitState {
         species: &[Species::Small],
         positions: &[[1.0, 1.0]],
@@ -412,7 +412,7 @@ fn a_step_past_the_largest_step_count_is_refused() {
 #[test]
 fn x_ave_needs_the_large_particles_in_line_order() {
     let p = Params::paper_1d();
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     // A random 1D state: L first, each species numbered along the line from x = 0. It
     // used to keep the placement's random order, so L_first..L_last spanned nothing.
     let counts = Counts {
@@ -465,7 +465,7 @@ fn refused_inits_leave_the_state_as_it_was() {
     small.box_size = 10.0;
     let counts = small.counts_for_area_fractions(0.2, 0.2).unwrap();
     let options = PlacementOptions::default();
-    let (mut sys, mut twin) = (boxed::<Small2D>(), boxed::<Small2D>());
+    let (mut sys, mut twin) = (Small2D::new_boxed(), Small2D::new_boxed());
     for s in [&mut sys, &mut twin] {
         s.init_random(&small, counts, 4, &options).unwrap();
         s.step(30).unwrap();
@@ -548,7 +548,7 @@ fn refused_inits_leave_the_state_as_it_was() {
 
     // 1D: a block that does not fit.
     let p1 = Params::paper_1d();
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     line.init_block(
         &p1,
         Counts {

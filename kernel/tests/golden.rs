@@ -2,7 +2,7 @@
 //! and the release profile; both must reproduce the committed bits.
 
 mod common;
-use common::{boxed, golden, paper_default, Line};
+use common::{golden, paper_default, Line};
 use shaketray_kernel::{Counts, Params};
 
 fn hex(key: &str) -> u64 {
@@ -40,7 +40,7 @@ fn paper_default_case_after_10000_steps() {
 
 #[test]
 fn line_block_after_10000_steps() {
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     line.init_block(
         &Params::paper_1d(),
         Counts {

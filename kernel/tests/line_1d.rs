@@ -1,13 +1,13 @@
 //! The 1D line (MODEL.md sections 3-5): block state, agglutination, MSD.
 
 mod common;
-use common::{boxed, Line};
+use common::Line;
 use shaketray_kernel::{AgglutinationMeter, Counts, Error, Params, Species};
 
 #[test]
 fn block_state_is_unmixed_and_at_rest() {
     let p = Params::paper_1d();
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     line.init_block(
         &p,
         Counts {
@@ -32,7 +32,7 @@ fn block_state_is_unmixed_and_at_rest() {
 
 #[test]
 fn block_that_does_not_fit_is_refused() {
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     let err = line
         .init_block(
             &Params::paper_1d(),
@@ -45,7 +45,7 @@ fn block_that_does_not_fit_is_refused() {
     assert!(matches!(err, Error::BlockDoesNotFit { .. }), "{err}");
     assert!(!line.is_ready());
     // The 2D system has no block state.
-    let mut sys = boxed::<common::Small2D>();
+    let mut sys = common::Small2D::new_boxed();
     assert!(matches!(
         sys.init_block(&Params::paper_2d(), Counts { large: 1, small: 1 }),
         Err(Error::WrongDimension { .. })
@@ -55,7 +55,7 @@ fn block_that_does_not_fit_is_refused() {
 #[test]
 fn meter_averages_over_the_window_only() {
     let p = Params::paper_1d();
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     line.init_block(&p, Counts { large: 4, small: 6 }).unwrap();
     // Window [0.5, 0.6] s = steps 5000..=6000: 1001 samples, after the tray has set the
     // S particles colliding with the block.
@@ -99,7 +99,7 @@ fn meter_averages_over_the_window_only() {
 
 #[test]
 fn observables_refuse_the_wrong_dimension() {
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     line.init_block(&Params::paper_1d(), Counts { large: 1, small: 3 })
         .unwrap();
     assert!(matches!(

@@ -1,7 +1,7 @@
 //! Phi (Eq. 7) against a plain evaluation of the triple sum, and its limits.
 
 mod common;
-use common::{boxed, Paper2D};
+use common::Paper2D;
 use shaketray_kernel::{
     order_parameter_of_field, rng::SplitMix64, ExplicitState, Params, Species, Torus,
 };
@@ -85,7 +85,7 @@ fn striped(along_x: bool) -> f64 {
         }
     }
     let velocities = vec![[0.0; 2]; positions.len()];
-    let mut sys = boxed::<Paper2D>();
+    let mut sys = Paper2D::new_boxed();
     sys.init_explicit(
         &params,
         &ExplicitState {

@@ -1,7 +1,7 @@
 //! Property tests: conservation laws, exact symmetries, determinism, validation.
 
 mod common;
-use common::{boxed, Small2D};
+use common::Small2D;
 use proptest::prelude::*;
 use shaketray_kernel::hash::Fnv1a;
 use shaketray_kernel::{Counts, ExplicitState, Params, PlacementOptions, Species, System};
@@ -14,7 +14,7 @@ fn small_system(
     seed: u64,
     speed: f64,
 ) -> Box<Small2D> {
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     sys.init_random(
         params,
         Counts { large, small },
@@ -29,7 +29,7 @@ fn small_system(
     let velocities: Vec<[f64; 2]> = (0..sys.len())
         .map(|_| [speed * unit(), speed * unit()])
         .collect();
-    let mut out = boxed::<Small2D>();
+    let mut out = Small2D::new_boxed();
     out.init_explicit(
         params,
         &ExplicitState {
@@ -147,7 +147,7 @@ fn read_everything<const D: usize, const N: usize, const G: usize, const P: usiz
 /// Also when loading that state failed (then the system is empty).
 fn converging_ring<const P: usize>(k: usize, r: f64, v: f64) -> (Box<System<2, 16, 16, P>>, bool) {
     let p = Params::paper_2d();
-    let mut sys = boxed::<System<2, 16, 16, P>>();
+    let mut sys = <System<2, 16, 16, P>>::new_boxed();
     let species = vec![Species::Small; k];
     let (mut x, mut vel) = (vec![], vec![]);
     for i in 0..k {
@@ -263,7 +263,7 @@ proptest! {
             q[0] = q[0].wrapping_add(shift[0]);
             q[1] = q[1].wrapping_add(shift[1]);
         });
-        let mut b = boxed::<Small2D>();
+        let mut b = Small2D::new_boxed();
         b.restore_snapshot(&buf).unwrap();
         a.step(1500).unwrap();
         b.step(1500).unwrap();
@@ -285,7 +285,7 @@ proptest! {
             v[1] = -v[1];
             f[1] = -f[1];
         });
-        let mut b = boxed::<Small2D>();
+        let mut b = Small2D::new_boxed();
         b.restore_snapshot(&buf).unwrap();
         a.step(1500).unwrap();
         b.step(1500).unwrap();
@@ -307,7 +307,7 @@ proptest! {
         let base = small_system(&p, large, small, seed, 30.0);
         let buf = snapshot(&base);
         let run = |skin: Option<f64>| {
-            let mut s = boxed::<Small2D>();
+            let mut s = Small2D::new_boxed();
             s.restore_snapshot(&buf).unwrap();
             if let Some(skin) = skin {
                 s.set_neighbour_skin(skin).unwrap();
@@ -319,7 +319,7 @@ proptest! {
         prop_assert_eq!(run(Some(1e-3)), expected);
         // The largest skin the box allows (a larger one is refused: SkinTooLarge).
         prop_assert_eq!(run(Some(p.max_neighbour_skin())), expected);
-        let mut tight = boxed::<System<2, 512, 1024, 300>>();
+        let mut tight = <System<2, 512, 1024, 300>>::new_boxed();
         tight.restore_snapshot(&buf).unwrap();
         tight.step(600).unwrap();
         prop_assert_eq!(tight.state_hash(), expected);
@@ -329,7 +329,7 @@ proptest! {
     fn the_same_seed_gives_the_same_hash(seed in any::<u64>(), large in 0usize..30, small in 0usize..150) {
         let p = small_box_params();
         let run = |s: u64| {
-            let mut sys = boxed::<Small2D>();
+            let mut sys = Small2D::new_boxed();
             sys.init_random(&p, Counts { large, small }, s, &PlacementOptions::default()).unwrap();
             sys.step(200).unwrap();
             sys.state_hash()
@@ -373,7 +373,7 @@ proptest! {
             *slot = bad;
         }
         prop_assert!(p.validate().is_err(), "field {} = {} accepted", field, bad);
-        let mut sys = boxed::<Small2D>();
+        let mut sys = Small2D::new_boxed();
         let two = Counts { large: 1, small: 1 };
         let refused = sys.init_random(&p, two, 1, &PlacementOptions::default()).is_err();
         prop_assert!(refused);

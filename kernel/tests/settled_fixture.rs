@@ -4,11 +4,11 @@
 //! then or 1,000 steps on.
 
 mod common;
-use common::{boxed, Paper2D};
+use common::Paper2D;
 
 #[test]
 fn settled_fixture_is_the_default_case_at_130_s_without_subnormals() {
-    let mut sys = boxed::<Paper2D>();
+    let mut sys = Paper2D::new_boxed();
     sys.restore_snapshot(include_bytes!(
         "../../benches/fixtures/settled-0.30-0.25-t130.snap"
     ))

@@ -1,7 +1,7 @@
 //! Snapshots restore bit-exactly; damaged ones are refused and change nothing.
 
 mod common;
-use common::{boxed, paper_default, Line, Paper2D, Small2D};
+use common::{paper_default, Line, Paper2D, Small2D};
 use shaketray_kernel::{Counts, Error, Params, PlacementOptions, SnapshotError};
 
 fn snapshot_of(sys: &Paper2D) -> Vec<u8> {
@@ -16,7 +16,7 @@ fn n_plus_n_steps_equal_2n_steps() {
     let mut split = paper_default(5);
     split.step(300).unwrap();
     let buf = snapshot_of(&split);
-    let mut restored = boxed::<Paper2D>();
+    let mut restored = Paper2D::new_boxed();
     restored.restore_snapshot(&buf).unwrap();
     assert_eq!(restored.state_hash(), split.state_hash());
     restored.step(300).unwrap();
@@ -71,7 +71,7 @@ fn damaged_snapshots_are_refused_and_nothing_is_loaded() {
     assert!(target.step(1).is_ok(), "the target still steps");
 
     // Another dimension, and a capacity too small for the snapshot.
-    let mut line = boxed::<Line>();
+    let mut line = Line::new_boxed();
     assert!(matches!(
         line.restore_snapshot(&good),
         Err(Error::Snapshot(SnapshotError::Dimension {
@@ -79,7 +79,7 @@ fn damaged_snapshots_are_refused_and_nothing_is_loaded() {
             expected: 1
         }))
     ));
-    let mut small = boxed::<Small2D>();
+    let mut small = Small2D::new_boxed();
     assert!(matches!(
         small.restore_snapshot(&good),
         Err(Error::Snapshot(SnapshotError::Capacity {
@@ -97,7 +97,7 @@ fn damaged_snapshots_are_refused_and_nothing_is_loaded() {
 
 #[test]
 fn line_snapshot_round_trip() {
-    let mut a = boxed::<Line>();
+    let mut a = Line::new_boxed();
     a.init_block(
         &Params::paper_1d(),
         Counts {
@@ -109,7 +109,7 @@ fn line_snapshot_round_trip() {
     a.step(500).unwrap();
     let mut buf = vec![0; a.snapshot_size()];
     a.write_snapshot(&mut buf).unwrap();
-    let mut b = boxed::<Line>();
+    let mut b = Line::new_boxed();
     b.restore_snapshot(&buf).unwrap();
     a.step(500).unwrap();
     b.step(500).unwrap();
@@ -126,7 +126,7 @@ fn a_restore_rebuilt_at_the_saved_reference_keeps_the_rebuild_schedule() {
     params.box_size = 10.0;
     let counts = params.counts_for_area_fractions(0.30, 0.25).unwrap();
     let fresh = || {
-        let mut sys = boxed::<Small2D>();
+        let mut sys = Small2D::new_boxed();
         sys.init_random(&params, counts, 3, &PlacementOptions::default())
             .unwrap();
         sys
@@ -145,7 +145,7 @@ fn a_restore_rebuilt_at_the_saved_reference_keeps_the_rebuild_schedule() {
         let mut reference = first.neighbour_reference().to_vec();
         let saved = reference.clone();
 
-        let mut exact = boxed::<Small2D>();
+        let mut exact = Small2D::new_boxed();
         exact.restore_snapshot(&buf).unwrap();
         exact.rebuild_neighbours_at(&mut reference).unwrap();
         assert_eq!(reference, saved, "the reference comes back as it went");
@@ -168,7 +168,7 @@ fn a_restore_rebuilt_at_the_saved_reference_keeps_the_rebuild_schedule() {
             "cut at {cut}"
         );
 
-        let mut plain = boxed::<Small2D>();
+        let mut plain = Small2D::new_boxed();
         plain.restore_snapshot(&buf).unwrap();
         plain.step(total - cut).unwrap();
         assert_eq!(plain.state_hash(), straight.state_hash(), "cut at {cut}");
@@ -185,7 +185,7 @@ fn a_restore_rebuilt_at_the_saved_reference_keeps_the_rebuild_schedule() {
         sys.rebuild_neighbours_at(&mut short),
         Err(Error::LengthMismatch { positions: 3, .. })
     ));
-    let mut empty = boxed::<Small2D>();
+    let mut empty = Small2D::new_boxed();
     assert_eq!(empty.rebuild_neighbours_at(&mut []), Err(Error::NotReady));
     // Any reference is safe: a far one only makes the next step rebuild.
     let mut far: Vec<[u64; 2]> = sys

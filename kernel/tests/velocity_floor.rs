@@ -3,7 +3,7 @@
 //! without FPU modes; and the rule is void for anything observable.
 
 mod common;
-use common::{boxed, Small2D};
+use common::Small2D;
 use proptest::prelude::*;
 use shaketray_kernel::{ExplicitState, Params, Species, System, VELOCITY_FLOOR};
 
@@ -51,7 +51,7 @@ fn layout() -> (Params, Vec<Species>, Vec<[f64; 2]>) {
 
 fn load(velocities: &[[f64; 2]; 12]) -> Box<Small2D> {
     let (params, species, positions) = layout();
-    let mut sys = boxed::<Small2D>();
+    let mut sys = Small2D::new_boxed();
     sys.init_explicit(
         &params,
         &ExplicitState {
@@ -137,7 +137,7 @@ fn a_free_particle_comes_to_rest_exactly_instead_of_decaying_into_subnormals() {
     // it would be subnormal after about 18 s. With the floor it reaches exactly 0 before
     // 6 s (1e-100 = exp(-230)) and stays there, never subnormal on the way.
     let params = Params::paper_2d();
-    let mut sys = boxed::<One>();
+    let mut sys = One::new_boxed();
     sys.init_explicit(
         &params,
         &ExplicitState {

@@ -10,18 +10,11 @@ pub type Small2D = System<2, 512, 1024, 3072>;
 /// The 1D line.
 pub type Line = System<1, 256, 256, 1536>;
 
-/// A zeroed system on the heap, without building it on the stack first.
-pub fn boxed<T>() -> Box<T> {
-    // SAFETY: every shaketray `System` is valid when all its bytes are zero (documented on
-    // `System`: integers, floats and bools only), and `T` is only ever a `System` here.
-    unsafe { Box::<T>::new_zeroed().assume_init() }
-}
-
 /// The paper's default case (rho_L, rho_S) = (0.30, 0.25), W = 40, from `seed`.
 pub fn paper_default(seed: u64) -> Box<Paper2D> {
     let params = Params::paper_2d();
     let counts = params.counts_for_area_fractions(0.30, 0.25).unwrap();
-    let mut sys = boxed::<Paper2D>();
+    let mut sys = Paper2D::new_boxed();
     sys.init_random(&params, counts, seed, &PlacementOptions::default())
         .unwrap();
     sys
