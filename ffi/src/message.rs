@@ -132,6 +132,9 @@ pub(crate) fn status_of(e: &Error) -> Status {
             | SnapshotError::Population { .. }
             | SnapshotError::Samples { .. } => Status::SnapshotIncompatible,
         },
+        // `Error` is non-exhaustive: a kind the kernel adds before this match names it is
+        // still refused, with the kernel's own message.
+        _ => Status::InvalidArgument,
     }
 }
 

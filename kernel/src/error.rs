@@ -63,8 +63,10 @@ impl Field {
     }
 }
 
-/// Everything that can go wrong, as a value.
+/// Everything that can go wrong, as a value. New kinds of failure may be added in any
+/// release, so a `match` needs a `_` arm.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// A parameter is NaN or infinite.
     NotFinite { field: Field, value: f64 },
@@ -356,6 +358,17 @@ impl fmt::Display for Error {
     }
 }
 
+impl core::error::Error for SnapshotError {}
+
+impl core::error::Error for Error {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            Error::Snapshot(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
 impl From<SnapshotError> for Error {
     fn from(e: SnapshotError) -> Self {
         Error::Snapshot(e)
@@ -367,6 +380,17 @@ mod tests {
     extern crate std;
     use super::*;
     use std::string::ToString;
+
+    #[test]
+    fn errors_are_core_errors_and_a_snapshot_error_is_the_source() {
+        use core::error::Error as _;
+        let e = Error::Snapshot(SnapshotError::Checksum);
+        let source = e.source().expect("a snapshot error is the source");
+        assert_eq!(source.to_string(), SnapshotError::Checksum.to_string());
+        assert!(Error::NotReady.source().is_none());
+        let boxed: std::boxed::Box<dyn core::error::Error> = std::boxed::Box::new(Error::NotReady);
+        assert_eq!(boxed.to_string(), Error::NotReady.to_string());
+    }
 
     /// One value of every variant, with what its message must say: the field or sum that
     /// is wrong, its value, and the allowed range (or the limit it passed).

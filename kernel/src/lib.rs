@@ -9,7 +9,7 @@
 //! - [`params`]: Table 1 defaults and validation; [`settings`]: the run's settings (skin,
 //!   overlap limit, placement, 1D window), their defaults and validation; [`contact`]: Eq. 1 (gamma_ij) and Eqs. 3-4
 //!   (contact force); [`tray`]: Eq. 5; [`system`]: Eq. 2 and the integrator;
-//!   [`torus`]: fixed-point periodic space; [`neighbours`]: cell and Verlet lists;
+//!   [`torus`]: fixed-point periodic space; `neighbours` (internal): cell and Verlet lists;
 //!   [`placement`]: the random initial state; [`observables`]: Eqs. 6-7; [`meter`]: Eq. 8;
 //!   [`clock`]: where a step's time goes;
 //!   [`snapshot`]: the checkpoint format; [`hash`]: the state hash.
@@ -41,7 +41,7 @@ pub mod contact;
 pub mod error;
 pub mod hash;
 pub mod meter;
-pub mod neighbours;
+mod neighbours;
 pub mod observables;
 pub mod params;
 pub mod placement;

@@ -17,7 +17,7 @@ use crate::torus::Torus;
 
 /// Fixed-capacity cell list and Verlet list for up to `N` particles in up to `G` cells,
 /// holding up to `P` pairs.
-pub struct Neighbours<const D: usize, const N: usize, const G: usize, const P: usize> {
+pub(crate) struct Neighbours<const D: usize, const N: usize, const G: usize, const P: usize> {
     /// All rows, back to back: row i is `partners[row_end[i-1]..row_end[i]]`.
     pub(crate) partners: [u32; P],
     /// The row (first particle i) of each listed pair, so the pairs can be walked flat,
@@ -48,18 +48,18 @@ pub struct Neighbours<const D: usize, const N: usize, const G: usize, const P: u
 }
 
 /// Bits of a particle index in [`Neighbours::owners`]; the two above hold the pair type.
-pub const OWNER_BITS: u32 = 30;
+pub(crate) const OWNER_BITS: u32 = 30;
 /// Mask of the particle index in an `owners` entry.
-pub const OWNER_MASK: u32 = (1 << OWNER_BITS) - 1;
+pub(crate) const OWNER_MASK: u32 = (1 << OWNER_BITS) - 1;
 
 /// The per-axis range of the particles' fixed-point displacements since the list was built,
 /// kept in whole blocks of 2^32 units (the offset's high half, which the integrator can
 /// track in f64 lanes). An offset o lies in [block(o), block(o) + 1) blocks, so the range
 /// is a bound, and a tight one: a block is 9e-9 cm at W = 40.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Spread<const D: usize> {
-    pub lo: [f64; D],
-    pub hi: [f64; D],
+pub(crate) struct Spread<const D: usize> {
+    pub(crate) lo: [f64; D],
+    pub(crate) hi: [f64; D],
 }
 
 impl<const D: usize> Spread<D> {
@@ -269,7 +269,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
     /// overflow, the list is rebuilt with skin 0 (exact for these positions, so the next
     /// step rebuilds again) and `fallbacks` counts it. Returns the number of pairs listed,
     /// or the index of the particle at which even the touching pairs overflowed `P`.
-    pub fn build(
+    pub(crate) fn build(
         &mut self,
         pos: &[[u64; D]; N],
         species: &[u8],

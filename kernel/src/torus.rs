@@ -108,7 +108,7 @@ impl Torus {
 /// `libm::round(x) as i64` for finite |x| < 2^63, without the library call: truncate, then
 /// correct by the fractional part, which x - trunc(x) gives exactly.
 #[inline(always)]
-pub fn round_half_away(x: f64) -> i64 {
+pub(crate) fn round_half_away(x: f64) -> i64 {
     let t = x as i64;
     let frac = x - t as f64;
     // Branch-free: the fraction is as likely above a half as below. Wrapping, so that a
