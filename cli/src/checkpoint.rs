@@ -41,9 +41,9 @@ use shaketray_kernel::snapshot::{check_seal, open_frame, Writer};
 use shaketray_kernel::{PlacementReport, SnapshotError};
 
 use crate::events::Saved;
+use crate::failure::Failure;
 use crate::files::{remove_if_present, temporary_prefix, write_atomic};
-use crate::run::SnapshotEntry;
-use crate::Failure;
+use crate::snapshots::SnapshotEntry;
 
 /// The checkpoint's file name in a run folder.
 pub const FILE: &str = "checkpoint.bin";

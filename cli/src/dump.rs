@@ -28,8 +28,8 @@ use std::path::{Path, PathBuf};
 use shaketray_kernel::Species;
 
 use crate::events::Particle;
+use crate::failure::Failure;
 use crate::files::{create_dir, write_atomic};
-use crate::Failure;
 
 /// A dump format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]

@@ -7,12 +7,12 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::dump::Tray;
+use crate::failure::Failure;
 use crate::files::write_atomic;
+use crate::flags::ModelArgs;
 use crate::lammps::{data_file, Masses};
-use crate::run::ModelArgs;
 use crate::setup::Setup;
 use crate::simulate::state_of;
-use crate::Failure;
 
 #[derive(Args, Debug, Clone)]
 pub struct ExportArgs {

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::Failure;
+use crate::failure::Failure;
 
 /// Write `bytes` to `path` atomically: a temporary file in the same folder (a name
 /// starting with '.', which readers skip), fsync, rename.

@@ -23,7 +23,7 @@ use shaketray_kernel::Species;
 
 use crate::dump::{num, Tray};
 use crate::events::Particle;
-use crate::Failure;
+use crate::failure::Failure;
 
 /// Mass of each species, g, for the data file's density.
 #[derive(Clone, Copy, Debug)]

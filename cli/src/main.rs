@@ -15,17 +15,27 @@ mod checkpoint;
 mod dump;
 mod events;
 mod export;
+mod failure;
 mod files;
+mod flags;
+mod grid;
 mod lammps;
+mod maps;
 mod movie;
 mod paper;
 mod plot;
+mod point;
 mod progress;
+mod resume;
 mod run;
+mod run_writer;
 mod schedule;
+mod series;
 mod setup;
 mod simulate;
+mod snapshots;
 mod stop;
+mod summary;
 mod sweep;
 mod systems;
 
@@ -33,30 +43,7 @@ use std::process::ExitCode;
 
 use clap::{Args, CommandFactory, Parser, Subcommand};
 
-/// Why a command failed. Each prints as a sentence; the exit code says which kind.
-#[derive(Debug)]
-pub enum Failure {
-    /// Bad arguments (exit 2).
-    Usage(String),
-    /// The kernel refused the parameters or stopped the run (exit 1).
-    Kernel(shaketray_kernel::Error),
-    /// A file could not be read or written (exit 1).
-    Io(String),
-    /// A run stopped on a signal after saving its checkpoint (exit 128 + the signal: 130
-    /// for SIGINT, 143 for SIGTERM).
-    Stopped { signal: i32, message: String },
-}
-
-impl std::fmt::Display for Failure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Failure::Usage(m) | Failure::Io(m) | Failure::Stopped { message: m, .. } => {
-                write!(f, "{m}")
-            }
-            Failure::Kernel(e) => write!(f, "{e}"),
-        }
-    }
-}
+use failure::Failure;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -149,11 +136,11 @@ struct PlotArgs {
 #[derive(Subcommand, Debug)]
 enum PlotCommand {
     /// Heat map of a two-axis sweep (Figs. 2, 3, 6), with a colour bar.
-    Map(sweep::MapArgs),
+    Map(maps::MapArgs),
     /// Phi(t) (or the 1D L spacing) of one or more runs, with snapshot panels (Fig. 4).
-    Series(run::SeriesArgs),
+    Series(series::SeriesArgs),
     /// The final states of a sweep run with --save-states, side by side (Fig. 1).
-    States(sweep::StatesArgs),
+    States(maps::StatesArgs),
     /// movie.gif (and movie.mp4 with ffmpeg) of a run with --dump lammps, one frame per dump.
     Movie(MovieArgs),
 }
@@ -165,7 +152,7 @@ struct MovieArgs {
 }
 
 fn movie(a: &MovieArgs) -> Result<(), Failure> {
-    let summary: run::RunSummary = files::read_json(&a.run.join("summary.json"))?;
+    let summary: summary::RunSummary = files::read_json(&a.run.join(summary::SUMMARY))?;
     for f in movie::from_dump(&a.run, &summary.setup)? {
         println!("{}", a.run.join(f).display());
     }
@@ -179,9 +166,9 @@ fn main() -> ExitCode {
         Command::Sweep(a) => sweep::command(&a),
         Command::Merge(a) => sweep::merge_command(&a),
         Command::Plot(p) => match p.what {
-            PlotCommand::Map(a) => sweep::map_command(&a),
-            PlotCommand::Series(a) => run::series_command(&a),
-            PlotCommand::States(a) => sweep::states_command(&a),
+            PlotCommand::Map(a) => maps::map_command(&a),
+            PlotCommand::Series(a) => series::series_command(&a),
+            PlotCommand::States(a) => maps::states_command(&a),
             PlotCommand::Movie(a) => movie(&a),
         },
         Command::Paper(a) => paper::command(&a),

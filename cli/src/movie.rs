@@ -12,11 +12,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::events::Particle;
+use crate::failure::Failure;
 use crate::files::{remove_if_present, write_atomic};
 use crate::plot::Figure;
-use crate::run::snapshot_of;
 use crate::setup::Setup;
-use crate::Failure;
+use crate::snapshots::snapshot_of;
 
 pub const GIF: &str = "movie.gif";
 pub const MP4: &str = "movie.mp4";

@@ -11,13 +11,17 @@ use std::time::Instant;
 use clap::Args;
 use serde::Serialize;
 
+use crate::failure::Failure;
 use crate::files::{read_json, write_json};
+use crate::grid::{self, GridSpec, Preset};
+use crate::maps::{self, MapArgs, Value};
 use crate::plot::Format;
 use crate::progress::{clock, Style};
-use crate::run::{execute_with, Checkpointing, RunSummary, SeriesArgs, Start};
+use crate::run::{execute_with, Checkpointing, Start};
+use crate::series::SeriesArgs;
 use crate::setup::Setup;
-use crate::sweep::{self, GridSpec, MapArgs, Preset, SweepOptions, Value};
-use crate::Failure;
+use crate::summary::RunSummary;
+use crate::sweep::{self, SweepOptions};
 
 #[derive(Args, Debug, Clone)]
 pub struct PaperArgs {
@@ -67,7 +71,7 @@ fn plan(quick: bool) -> Plan {
         } else {
             two_d.clone()
         };
-        let mut spec = sweep::preset(p, &mut base);
+        let mut spec = grid::preset(p, &mut base);
         if quick {
             let keep = |axis: usize, values: &[f64]| {
                 let values = values.to_vec();
@@ -115,7 +119,7 @@ fn cost(plan: &Plan) -> f64 {
     total += run(&plan.two_d);
     for (_, spec, base) in &plan.grids {
         for pt in &spec.points {
-            if let Ok((_, s)) = sweep::point_setup(spec, base, pt) {
+            if let Ok((_, s)) = grid::point_setup(spec, base, pt) {
                 total += run(&s);
             }
         }
@@ -233,7 +237,7 @@ pub fn command(a: &PaperArgs) -> Result<(), Failure> {
         let mut files = Vec::new();
         match preset {
             Preset::Fig1 => {
-                let fig = sweep::states_figure(&dir, 2)?;
+                let fig = maps::states_figure(&dir, 2)?;
                 files.extend(fig.save(&a.out.join("fig1"), &a.format)?);
             }
             Preset::Fig2 | Preset::Fig3 => {
@@ -268,7 +272,7 @@ pub fn command(a: &PaperArgs) -> Result<(), Failure> {
     let fig4_wall = fig4
         .join()
         .map_err(|_| Failure::Io("the Fig. 4 run panicked".into()))??;
-    let fig = crate::run::series_figure(&SeriesArgs {
+    let fig = crate::series::series_figure(&SeriesArgs {
         runs: vec![fig4_dir.clone()],
         snapshots: Some(fig4_snaps),
         no_snapshots: false,
@@ -323,7 +327,7 @@ fn map(
     out: &Path,
     formats: &[Format],
 ) -> Result<Vec<PathBuf>, Failure> {
-    let (fig, _) = sweep::map_figure(&MapArgs {
+    let (fig, _) = maps::map_figure(&MapArgs {
         sweep: dir.to_path_buf(),
         value,
         range: None,

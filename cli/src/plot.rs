@@ -14,8 +14,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use shaketray_kernel::Species;
 
 use crate::events::Particle;
+use crate::failure::Failure;
 use crate::files::write_atomic;
-use crate::Failure;
 
 const FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");
 const FAMILY: &str = "sans-serif";
@@ -394,6 +394,11 @@ pub fn fmt_num(v: f64) -> String {
     let s = format!("{v:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     s.to_string()
+}
+
+/// A time in seconds, to the millisecond, as [`fmt_num`] prints numbers ("4", "7.25").
+pub fn fmt_t(t: f64) -> String {
+    fmt_num((t * 1000.0).round() / 1000.0)
 }
 
 fn colour(v: f64, (lo, hi): (f64, f64)) -> RGBColor {

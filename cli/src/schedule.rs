@@ -4,8 +4,8 @@
 use std::time::{Duration, Instant};
 
 use crate::events::{Plan, Saved, Schedule};
+use crate::failure::Failure;
 use crate::setup::Setup;
-use crate::Failure;
 
 /// Why a checkpoint cannot continue this run (its checksum was fine, so a bug or a
 /// crafted file).

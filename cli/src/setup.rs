@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use shaketray_kernel::{Counts, Params, Settings, SpeciesParams};
 
-use crate::Failure;
+use crate::failure::Failure;
 
 /// One simulation, fully specified. Serialised into every summary and point file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

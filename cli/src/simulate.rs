@@ -23,10 +23,10 @@ use shaketray_kernel::tiers::{FLAT_2D, HUGE_1D, HUGE_2D, LINE_1D, MAX_PARTICLES,
 use shaketray_kernel::{Counters, Counts, Error, Params, PlacementReport, Stopwatch, System, Tier};
 
 use crate::events::{Event, Outcome, Particle, Plan, Saved, Timing};
+use crate::failure::Failure;
 use crate::schedule::{CheckpointClock, RunLoop};
 use crate::setup::Setup;
 use crate::systems::{particles_of, since, LineRun, Model, Run, Start, TrayRun};
-use crate::Failure;
 
 /// The events of a run, in order (see [`Event`]). It ends after [`Event::Finished`],
 /// after [`Event::Stopped`], or after the first error.

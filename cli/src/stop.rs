@@ -10,7 +10,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 
-use crate::Failure;
+use crate::failure::Failure;
 
 /// The signal asked for (0: none), once installed.
 static REQUESTED: OnceLock<Arc<AtomicUsize>> = OnceLock::new();

@@ -10,9 +10,9 @@ use shaketray_kernel::{
 };
 
 use crate::events::{Initial, Particle, Plan, Sample, Saved, Timing};
+use crate::failure::Failure;
 use crate::schedule::{refused, RunLoop};
 use crate::setup::Setup;
-use crate::Failure;
 
 /// What a run starts from.
 #[derive(Clone, Copy)]
