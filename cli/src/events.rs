@@ -217,7 +217,8 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// Particle-steps per second of wall time (placement included).
+    /// Steps per second of wall time (placement included); `Performance` has the
+    /// particle-steps.
     pub fn steps_per_second(&self) -> f64 {
         self.steps as f64 / self.wall_time_s.max(1e-9)
     }

@@ -145,7 +145,6 @@ fn field_status(field: Field) -> Status {
         | Field::AreaFractionSmall
         | Field::Position
         | Field::Velocity
-        | Field::Species
         | Field::Cells => Status::InvalidArgument,
         _ => Status::InvalidParams,
     }

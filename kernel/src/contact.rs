@@ -27,7 +27,8 @@ pub struct PairLaw {
     pub reach_sq: f64,
     /// gamma_ij, g/s.
     pub damping: f64,
-    /// The smaller of the two radii: a deeper overlap is an error.
+    /// The deepest overlap allowed, cm: the overlap limit (a fraction of the contact
+    /// distance, `Settings`) times `reach`; a deeper one is an error.
     pub max_overlap: f64,
 }
 

@@ -26,7 +26,6 @@ pub enum Field {
     OverlapLimit,
     Position,
     Velocity,
-    Species,
     Cells,
     Window,
 }
@@ -56,7 +55,6 @@ impl Field {
             Field::OverlapLimit => "overlap limit",
             Field::Position => "position",
             Field::Velocity => "velocity",
-            Field::Species => "species",
             Field::Cells => "cell count M",
             Field::Window => "averaging window",
         }

@@ -47,7 +47,7 @@ pub struct PlacementReport {
     pub max_overlap_fraction: f64,
 }
 
-// Inflation schedule: diameters from 95% back to 100% in 20 stages.
+// Inflation schedule: diameters from 92% back to 100% in 20 stages.
 const INFLATION_START: f64 = 0.92;
 const INFLATION_STAGES: u32 = 20;
 const JIGGLE: f64 = 0.5;
@@ -169,7 +169,10 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut since_negative = 0u32;
         self.nbr.invalidate();
         let mut spread = Spread::EMPTY;
-        for iteration in 0..=max_iterations {
+        // Ends by returning: a placement within tolerance, or the failure at the last
+        // iteration.
+        let mut iteration = 0;
+        loop {
             if !self.nbr.covers(&spread, self.torus.unit, &self.pos[..n]) {
                 if let Err(particle) = self.nbr.build(
                     &self.pos,
@@ -248,8 +251,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                     spread.include(a, off[a]);
                 }
             }
+            iteration += 1;
         }
-        unreachable_report()
     }
 
     /// Relax the random start; where a direct quench jams above the tolerance (dense,
@@ -384,9 +387,4 @@ fn packing_fraction<const D: usize>(params: &Params, counts: Counts) -> f64 {
         let disc = |d: f64| 0.25 * core::f64::consts::PI * d * d;
         (counts.large as f64 * disc(l.diameter) + counts.small as f64 * disc(s.diameter)) / (w * w)
     }
-}
-
-fn unreachable_report() -> Result<PlacementReport, Error> {
-    // The loop above returns at iteration == max_iterations at the latest.
-    Err(Error::NotReady)
 }
