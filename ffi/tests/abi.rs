@@ -925,7 +925,7 @@ fn systems_of_262144_particles() {
     }
 }
 
-/// What the C ABI fuzz target found (kernel/fuzz/README.md, C1-C7), as plain tests.
+/// What the C ABI fuzz target found (ffi/fuzz/README.md, C1-C7), as plain tests.
 #[test]
 fn fuzz_findings_stay_fixed() {
     let (p1, p2) = (defaults(1), defaults(2));

@@ -11,7 +11,7 @@
 # posix_memalign), their allocations (LSan), and the library's own heap allocations, which
 # go through the intercepted malloc/free. The Rust code of libshaketray is not compiled with
 # instrumentation (its accesses inside its own allocations are not checked here; the cargo-
-# fuzz target kernel/fuzz/fuzz_targets/c_abi.rs covers them with ASan on the Rust side).
+# fuzz target ffi/fuzz/fuzz_targets/c_abi.rs covers them with ASan on the Rust side).
 #
 # Called by ffi/tests/callers.sh (after it builds target/release/libshaketray.a); alone:
 #     cargo build --release -p shaketray-ffi && bash ffi/tests/sanitizers.sh

@@ -3,6 +3,7 @@
 // module). Each `pub fn` takes the raw fuzzer input and panics when an invariant breaks.
 // See README.md next to this file for what each target checks.
 
+use fuzz_bytes::{nudge, Bytes};
 use shaketray_kernel::hash::Fnv1a;
 use shaketray_kernel::snapshot::snapshot_size;
 use shaketray_kernel::{Counts, Error, ExplicitState, Params, PlacementOptions, Species, System};
@@ -16,59 +17,10 @@ pub type Tiny2 = System<2, 8, 8, 8>;
 // ---------------------------------------------------------------------------------------
 // Input decoding
 
-/// Reads the fuzzer's bytes; past the end every read is zero.
-pub struct Bytes<'a> {
-    data: &'a [u8],
-    at: usize,
-}
+// The decoder is `fuzz_bytes::Bytes` (shared with the C ABI's target, `ffi/fuzz/`), over
+// this table of special values.
 
-impl<'a> Bytes<'a> {
-    pub fn new(data: &'a [u8]) -> Self {
-        Bytes { data, at: 0 }
-    }
-    pub fn rest(&self) -> &'a [u8] {
-        &self.data[self.at.min(self.data.len())..]
-    }
-    pub fn is_empty(&self) -> bool {
-        self.at >= self.data.len()
-    }
-    pub fn u8(&mut self) -> u8 {
-        let b = self.data.get(self.at).copied().unwrap_or(0);
-        self.at += 1;
-        b
-    }
-    pub fn u16(&mut self) -> u16 {
-        u16::from_le_bytes([self.u8(), self.u8()])
-    }
-    pub fn u64(&mut self) -> u64 {
-        let mut b = [0u8; 8];
-        for x in b.iter_mut() {
-            *x = self.u8();
-        }
-        u64::from_le_bytes(b)
-    }
-    /// Uniform in [0, 1].
-    pub fn unit(&mut self) -> f64 {
-        self.u16() as f64 / 65535.0
-    }
-    /// Log-uniform in [lo, hi].
-    pub fn log_range(&mut self, lo: f64, hi: f64) -> f64 {
-        let u = self.unit();
-        (lo.ln() + u * (hi.ln() - lo.ln())).exp()
-    }
-    /// Any f64 with the interesting ones likely: raw bits, a special value, `near` scaled by
-    /// a power of two, `near` moved by a few ulps, or `near` itself.
-    pub fn f64_near(&mut self, near: f64) -> f64 {
-        match self.u8() % 5 {
-            0 => f64::from_bits(self.u64()),
-            1 => SPECIALS[self.u8() as usize % SPECIALS.len()],
-            2 => near * (self.u8() as i8 as f64 / 8.0).exp2(),
-            3 => nudge(near, self.u8() as i8 as i64),
-            _ => near,
-        }
-    }
-}
-
+/// The special values `Bytes::f64_near` picks from.
 pub const SPECIALS: [f64; 26] = [
     0.0,
     -0.0,
@@ -97,12 +49,6 @@ pub const SPECIALS: [f64; 26] = [
     1e154,
     -1e-300,
 ];
-
-/// `x` moved by `ulps` representable values (along the bit pattern, which is monotone for
-/// each sign).
-pub fn nudge(x: f64, ulps: i64) -> f64 {
-    f64::from_bits((x.to_bits() as i64).wrapping_add(ulps) as u64)
-}
 
 // ---------------------------------------------------------------------------------------
 // Shared checks
@@ -326,7 +272,7 @@ pub fn block_1d(sys: &mut Sys1, large: usize, small: usize) {
 /// Every buffer is restored into a ready 2D system, a ready 1D system and a tiny 2D system
 /// (capacity 8, 8 pairs).
 pub fn snapshot_decode(data: &[u8]) {
-    let mut r = Bytes::new(data);
+    let mut r = Bytes::new(data, &SPECIALS);
     let mode = r.u8() % 3;
     let steps = (r.u8() % 16) as u64;
     let buf = if mode == 0 {
@@ -538,7 +484,7 @@ pub fn expected_validity(p: &Params) -> Option<bool> {
 /// and 1D systems (empty and one particle), which step; area fractions give counts, and a
 /// skin and an overlap limit are set, all without panicking.
 pub fn params_validate(data: &[u8]) {
-    let mut r = Bytes::new(data);
+    let mut r = Bytes::new(data, &SPECIALS);
     let mut w = [0.0; 15];
     for (v, &d) in w.iter_mut().zip(FIELD_DEFAULTS.iter()) {
         *v = r.f64_near(d);
@@ -671,7 +617,7 @@ pub fn params_validate(data: &[u8]) {
 /// (species, velocities, step count; positions wrapped into [0, W)) and steps 50 steps
 /// without panicking, ending Ok with a sane state or with a step error and not ready.
 pub fn explicit_state(data: &[u8]) {
-    let mut r = Bytes::new(data);
+    let mut r = Bytes::new(data, &SPECIALS);
     let flags = r.u8();
     if flags & 1 == 0 {
         explicit_in::<2, 64, 64, 384>(&mut r, flags, Params::paper_2d());
@@ -800,7 +746,7 @@ fn explicit_in<const D: usize, const N: usize, const G: usize, const P: usize>(
 /// after Ok every velocity is finite and every position in [0, W); after an Err the
 /// system answers NotReady; the twin continues bit-identically.
 pub fn step_small(data: &[u8]) {
-    let mut r = Bytes::new(data);
+    let mut r = Bytes::new(data, &SPECIALS);
     let flags = r.u8();
     let p = match small_params(&mut r) {
         Some(p) => p,

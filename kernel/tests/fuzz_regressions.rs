@@ -9,24 +9,38 @@ mod invariants {
     include!("../fuzz/invariants.rs");
 }
 
-include!("../fuzz/replay.rs");
-
 #[test]
 fn snapshot_decode() {
-    replay("snapshot_decode", invariants::snapshot_decode);
+    fuzz_bytes::replay(
+        env!("CARGO_MANIFEST_DIR"),
+        "snapshot_decode",
+        invariants::snapshot_decode,
+    );
 }
 
 #[test]
 fn params_validate() {
-    replay("params_validate", invariants::params_validate);
+    fuzz_bytes::replay(
+        env!("CARGO_MANIFEST_DIR"),
+        "params_validate",
+        invariants::params_validate,
+    );
 }
 
 #[test]
 fn explicit_state() {
-    replay("explicit_state", invariants::explicit_state);
+    fuzz_bytes::replay(
+        env!("CARGO_MANIFEST_DIR"),
+        "explicit_state",
+        invariants::explicit_state,
+    );
 }
 
 #[test]
 fn step_small() {
-    replay("step_small", invariants::step_small);
+    fuzz_bytes::replay(
+        env!("CARGO_MANIFEST_DIR"),
+        "step_small",
+        invariants::step_small,
+    );
 }

@@ -1,8 +1,8 @@
 // The C ABI fuzz target's program and checks, shared by `fuzz_targets/c_abi.rs` and by the
 // regression test `ffi/tests/fuzz_regressions.rs` (both `include!` this file inside a
 // module). `c_abi(data)` reads the fuzzer's bytes as a sequence of calls to the extern "C"
-// entry points of libshaketray (`ffi/src/lib.rs`), with fuzzer-chosen arguments, and
-// panics when an invariant breaks. See README.md next to this file.
+// entry points of libshaketray (`ffi/src/`), with fuzzer-chosen arguments, and panics when
+// an invariant breaks. See README.md next to this file.
 //
 // Pointers are always NULL or valid for what the call may touch (misaligned ones included:
 // they point into memory of the right size); passing wild pointers is the caller's error by
@@ -16,6 +16,7 @@ use core::marker::PhantomData;
 use core::mem::{align_of, size_of, size_of_val};
 use core::ptr::{null, null_mut};
 
+use fuzz_bytes::Bytes;
 use shaketray::shaketray_status as S;
 use shaketray::*;
 use shaketray_kernel::hash::Fnv1a;
@@ -38,59 +39,16 @@ const SLOTS: usize = 4;
 // ---------------------------------------------------------------------------------------
 // Input decoding
 
-/// Reads the fuzzer's bytes; past the end every read is zero.
-pub struct Bytes<'a> {
-    data: &'a [u8],
-    at: usize,
+// The decoder is `fuzz_bytes::Bytes` (shared with the kernel's targets, `kernel/fuzz/`),
+// over this table of special values, and a count that knows the ABI's tiers.
+
+/// A count: small, at a tier edge, past the largest system, or anything.
+trait Count {
+    fn count(&mut self, small: usize) -> usize;
 }
 
-impl<'a> Bytes<'a> {
-    pub fn new(data: &'a [u8]) -> Self {
-        Bytes { data, at: 0 }
-    }
-    pub fn is_empty(&self) -> bool {
-        self.at >= self.data.len()
-    }
-    pub fn u8(&mut self) -> u8 {
-        let b = self.data.get(self.at).copied().unwrap_or(0);
-        self.at += 1;
-        b
-    }
-    pub fn u16(&mut self) -> u16 {
-        u16::from_le_bytes([self.u8(), self.u8()])
-    }
-    pub fn u32(&mut self) -> u32 {
-        u32::from_le_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
-    }
-    pub fn u64(&mut self) -> u64 {
-        let mut b = [0u8; 8];
-        for x in b.iter_mut() {
-            *x = self.u8();
-        }
-        u64::from_le_bytes(b)
-    }
-    pub fn bool(&mut self) -> bool {
-        self.u8() & 1 == 1
-    }
-    /// Uniform in [0, 1].
-    pub fn unit(&mut self) -> f64 {
-        self.u16() as f64 / 65535.0
-    }
-    /// Any f64, the interesting ones likely: raw bits, a special value, `near` scaled by a
-    /// power of two, `near` moved by a few ulps, or `near` itself.
-    pub fn f64_near(&mut self, near: f64) -> f64 {
-        match self.u8() % 5 {
-            0 => f64::from_bits(self.u64()),
-            1 => SPECIALS[self.u8() as usize % SPECIALS.len()],
-            2 => near * (self.u8() as i8 as f64 / 8.0).exp2(),
-            3 => {
-                f64::from_bits((near.to_bits() as i64).wrapping_add(self.u8() as i8 as i64) as u64)
-            }
-            _ => near,
-        }
-    }
-    /// A count: small, at a tier edge, past the largest system, or anything.
-    pub fn count(&mut self, small: usize) -> usize {
+impl Count for Bytes<'_> {
+    fn count(&mut self, small: usize) -> usize {
         match self.u8() % 8 {
             0 => 0,
             1 => [4096, 4097, 8192, 8193, 262_144, 262_145][self.u8() as usize % 6],
@@ -101,6 +59,7 @@ impl<'a> Bytes<'a> {
     }
 }
 
+/// The special values `Bytes::f64_near` picks from.
 pub const SPECIALS: [f64; 22] = [
     0.0,
     -0.0,
@@ -669,7 +628,7 @@ struct Harness<'a> {
 
 /// Run the fuzzer's bytes as calls into the C ABI; panics when an invariant breaks.
 pub fn c_abi(data: &[u8]) {
-    let mut b = Bytes::new(data);
+    let mut b = Bytes::new(data, &SPECIALS);
     let dim = if b.bool() { 2 } else { 1 };
     // SAFETY: every pointer the harness passes is NULL or valid for the call.
     unsafe {
