@@ -83,7 +83,7 @@ pub fn command(a: &ExportArgs) -> Result<(), Failure> {
         "{}: {} particles of {origin} at step {step} (t = {} s), W = {} cm",
         a.lammps_data.display(),
         particles.len(),
-        crate::plot::fmt_num(step as f64 * setup.dt),
+        crate::style::fmt_num(step as f64 * setup.dt),
         setup.w
     );
     Ok(())

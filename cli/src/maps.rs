@@ -10,7 +10,8 @@ use clap::{Args, ValueEnum};
 use crate::failure::Failure;
 use crate::files::read_json;
 use crate::grid::{point_setup, spec_of, AxisValues, Manifest};
-use crate::plot::{Axis, Cell, Figure, Format, HeatMap, Outline};
+use crate::heat_map::{Axis, Cell, HeatMap, Outline};
+use crate::plot::{Figure, Format};
 use crate::point::{point_path, PointResult};
 use crate::setup::axis_label;
 
@@ -351,7 +352,7 @@ pub fn states_figure(dir: &Path, columns: usize) -> Result<Figure, Failure> {
             continue;
         }
         let particles = crate::snapshots::read_snapshot_csv(&path)?;
-        let values: Vec<String> = pt.iter().map(|v| crate::plot::fmt_num(*v)).collect();
+        let values: Vec<String> = pt.iter().map(|v| crate::style::fmt_num(*v)).collect();
         let title = if fig1 {
             format!(
                 "{} ({})",

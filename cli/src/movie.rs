@@ -71,10 +71,7 @@ pub fn write(
         let fig = Figure::Snapshot(snapshot_of(
             setup,
             &particles,
-            format!(
-                "t = {} s",
-                crate::plot::fmt_num((t * 1000.0).round() / 1000.0)
-            ),
+            format!("t = {} s", crate::style::fmt_t(t)),
         ));
         let (w, h) = fig.size();
         let indices: Vec<u8> = fig.rgb()?.chunks_exact(3).map(grey).collect();

@@ -16,10 +16,10 @@ use crate::events::{Event, Outcome, Particle, Plan, Sample, Saved, Schedule};
 use crate::failure::Failure;
 use crate::files::{read_json, write_atomic};
 use crate::grid::GridSpec;
-use crate::plot::fmt_t;
 use crate::setup::Setup;
 use crate::simulate::{self, Events};
 use crate::snapshots::snapshot_csv;
+use crate::style::fmt_t;
 use crate::summary::{CountsJson, Results};
 
 /// `points/<key>.json`.

@@ -22,12 +22,13 @@ use crate::events::{Initial, Plan, Schedule};
 use crate::failure::Failure;
 use crate::files::{create_dir, remove_if_present, write_json};
 use crate::flags::ModelArgs;
-use crate::plot::{fmt_t, Format};
+use crate::plot::Format;
 use crate::progress::{Progress, Style};
 use crate::resume::{check_arguments, check_snapshot_files, finished, series_prefix};
 use crate::run_writer::{open_dumps, open_series, RunWriter};
 use crate::setup::Setup;
 use crate::simulate;
+use crate::style::fmt_t;
 use crate::summary::{InitialJson, Performance, PlacementJson, Results, RunSummary, SUMMARY};
 
 #[derive(Args, Debug, Clone)]

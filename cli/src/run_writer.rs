@@ -14,12 +14,13 @@ use crate::checkpoint::{self, Checkpoint, SeriesMark};
 use crate::dump::{DumpFormat, Dumps, Tray};
 use crate::events::{Event, Outcome, Particle, Sample, Saved};
 use crate::failure::Failure;
-use crate::plot::{fmt_t, Format};
+use crate::plot::Format;
 use crate::progress::{Progress, Style};
 use crate::resume::SeriesPrefix;
 use crate::setup::Setup;
 use crate::simulate::Events;
 use crate::snapshots::{self, SnapshotEntry};
+use crate::style::fmt_t;
 
 /// The series CSV being written, with its length and running FNV-1a hash (what a
 /// checkpoint records of it).

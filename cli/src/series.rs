@@ -7,8 +7,9 @@ use clap::Args;
 
 use crate::failure::Failure;
 use crate::files::{read_csv, read_json};
-use crate::plot::{fmt_t, Curve, Figure, Format, Series};
+use crate::plot::{Curve, Figure, Format, Series};
 use crate::snapshots::{read_snapshot_csv, snapshot_of, SnapshotEntry};
+use crate::style::fmt_t;
 use crate::summary::{RunSummary, SUMMARY};
 
 #[derive(Args, Debug, Clone)]

@@ -9,8 +9,9 @@ use shaketray_kernel::Species;
 use crate::events::Particle;
 use crate::failure::Failure;
 use crate::files::{read_csv, write_atomic};
-use crate::plot::{fmt_t, Figure, Format, Snapshot};
+use crate::plot::{Figure, Format, Snapshot};
 use crate::setup::Setup;
+use crate::style::fmt_t;
 
 /// A snapshot written into a run folder: its time and its files, relative to the folder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
