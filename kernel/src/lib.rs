@@ -8,7 +8,8 @@
 //! Where each equation lives (see `ARCHITECTURE.md`):
 //! - [`params`]: Table 1 defaults and validation; [`settings`]: the run's settings (skin,
 //!   overlap limit, placement, 1D window), their defaults and validation; [`contact`]: Eq. 1 (gamma_ij) and Eqs. 3-4
-//!   (contact force); [`tray`]: Eq. 5; [`system`]: Eq. 2 and the integrator;
+//!   (contact force); [`tray`]: Eq. 5; [`system`]: the state; `integrator` and `forces`
+//!   (internal): the step and Eq. 2;
 //!   [`torus`]: fixed-point periodic space; `neighbours` (internal): cell and Verlet lists;
 //!   [`placement`]: the random initial state; [`observables`]: Eqs. 6-7; [`meter`]: Eq. 8;
 //!   [`clock`]: where a step's time goes;
@@ -39,7 +40,9 @@ extern crate alloc;
 pub mod clock;
 pub mod contact;
 pub mod error;
+mod forces;
 pub mod hash;
+mod integrator;
 pub mod meter;
 mod neighbours;
 pub mod observables;
@@ -47,6 +50,7 @@ pub mod params;
 pub mod placement;
 pub mod rng;
 pub mod settings;
+mod slot;
 pub mod snapshot;
 pub mod system;
 pub mod tiers;

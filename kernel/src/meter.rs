@@ -36,10 +36,11 @@
 
 use crate::clock::{Clock, Phase};
 use crate::error::{Error, Field, SnapshotError};
+use crate::integrator::Sampler;
 use crate::params::Species;
 use crate::settings::Settings;
 use crate::snapshot::{check_seal, open_frame, Writer};
-use crate::system::{Sampler, System};
+use crate::system::System;
 
 /// Magic of a saved meter state.
 pub const METER_MAGIC: &[u8; 8] = b"SHKMETER";

@@ -12,8 +12,8 @@
 //! only a superset of the contacts, traversed in a fixed order.
 
 use crate::contact::PairLaw;
-use crate::system::slot;
-use crate::torus::Torus;
+use crate::slot::slot;
+use crate::torus::{Spread, Torus};
 
 /// Fixed-capacity cell list and Verlet list for up to `N` particles in up to `G` cells,
 /// holding up to `P` pairs.
@@ -51,64 +51,6 @@ pub(crate) struct Neighbours<const D: usize, const N: usize, const G: usize, con
 pub(crate) const OWNER_BITS: u32 = 30;
 /// Mask of the particle index in an `owners` entry.
 pub(crate) const OWNER_MASK: u32 = (1 << OWNER_BITS) - 1;
-
-/// The per-axis range of the particles' fixed-point displacements since the list was built,
-/// kept in whole blocks of 2^32 units (the offset's high half, which the integrator can
-/// track in f64 lanes). An offset o lies in [block(o), block(o) + 1) blocks, so the range
-/// is a bound, and a tight one: a block is 9e-9 cm at W = 40.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Spread<const D: usize> {
-    pub(crate) lo: [f64; D],
-    pub(crate) hi: [f64; D],
-}
-
-impl<const D: usize> Spread<D> {
-    /// Units per block, halved.
-    const HALF_BLOCK: f64 = 2_147_483_648.0; // 2^31
-
-    /// No displacement seen yet.
-    pub const EMPTY: Spread<D> = Spread {
-        lo: [f64::INFINITY; D],
-        hi: [f64::NEG_INFINITY; D],
-    };
-
-    /// The block of a fixed-point offset: floor(o / 2^32), exact in f64.
-    #[inline(always)]
-    pub fn block(offset: i64) -> f64 {
-        (offset >> 32) as i32 as f64
-    }
-
-    /// The squared length, in blocks, of a fixed-point displacement (each axis by its
-    /// block; exact in f64 up to the sum's rounding).
-    #[inline(always)]
-    pub fn block_length_sq(offset: &[i64; D]) -> f64 {
-        let mut d_sq = 0.0;
-        for &o in offset {
-            let d = Self::block(o);
-            d_sq += d * d;
-        }
-        d_sq
-    }
-
-    /// The bound for [`block_length_sq`](Self::block_length_sq) that keeps every pair
-    /// closer than `distance` cm on a torus of `per_cm` units per cm: the distance in
-    /// blocks widened by two (each axis's block is off by less than one), squared. It
-    /// keeps, now and then, a pair a few 1e-8 cm further (at W = 40), which the exact
-    /// tests that follow it sort out.
-    #[inline(always)]
-    pub fn within_sq(distance: f64, per_cm: f64) -> f64 {
-        let r = distance * (per_cm * (1.0 / 4_294_967_296.0)) + 2.0;
-        r * r
-    }
-
-    /// Widen the range along axis `a` to hold `offset`.
-    #[inline(always)]
-    pub fn include(&mut self, a: usize, offset: i64) {
-        let b = Self::block(offset);
-        self.lo[a] = if b < self.lo[a] { b } else { self.lo[a] };
-        self.hi[a] = if b > self.hi[a] { b } else { self.hi[a] };
-    }
-}
 
 impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<D, N, G, P> {
     const INDEX_FITS: () = assert!(
@@ -606,9 +548,10 @@ fn sort_ascending(row: &mut [u32]) {
 
 #[cfg(test)]
 mod tests {
-    use super::{isqrt, sort_ascending, Neighbours, Spread, OWNER_BITS, OWNER_MASK};
+    use super::{isqrt, sort_ascending, Neighbours, OWNER_BITS, OWNER_MASK};
     use crate::contact::PairLaw;
     use crate::rng::SplitMix64;
+    use crate::torus::Spread;
     use crate::torus::Torus;
 
     const N: usize = 64;

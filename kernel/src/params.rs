@@ -300,3 +300,24 @@ fn non_negative(field: Field, value: f64) -> Result<(), Error> {
         Ok(())
     }
 }
+
+/// The parameters as the canonical sequence of 14 numbers used by the hash and snapshots.
+pub(crate) fn params_words(p: &Params) -> [f64; 14] {
+    let [l, s] = p.species;
+    [
+        p.box_size,
+        p.dt,
+        p.stiffness,
+        p.amplitude,
+        p.frequency,
+        l.mass,
+        l.diameter,
+        l.tray_friction,
+        s.mass,
+        s.diameter,
+        s.tray_friction,
+        p.restitution[0][0],
+        p.restitution[0][1],
+        p.restitution[1][1],
+    ]
+}

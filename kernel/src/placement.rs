@@ -8,11 +8,11 @@
 
 use crate::contact::{contact_force, Contact, PairLaw};
 use crate::error::Error;
-use crate::neighbours::Spread;
 use crate::params::{Counts, Params, Species, HEXAGONAL_PACKING};
 use crate::rng::SplitMix64;
 use crate::settings::Settings;
 use crate::system::System;
+use crate::torus::Spread;
 use crate::torus::Torus;
 
 /// How hard the placement tries.

@@ -38,9 +38,10 @@
 
 use crate::error::{Error, SnapshotError};
 use crate::hash::Fnv1a;
+use crate::params::params_words;
 use crate::params::{Params, SpeciesParams};
 use crate::settings::Settings;
-use crate::system::{flush_tiny, params_words, System};
+use crate::system::{flush_tiny, System};
 
 pub const MAGIC: &[u8; 8] = b"SHAKETRY";
 pub const FORMAT_VERSION: u32 = 1;

@@ -1,14 +1,13 @@
-//! The system: fixed-capacity state and the integrator (MODEL.md section 6).
+//! The system: fixed-capacity state (MODEL.md section 6), its setup and its readers; the
+//! step is `integrator.rs`, the force loop `forces.rs`.
 
-use crate::clock::{Clock, NoClock, Phase};
-use crate::contact::{contact_force_at, squared_length, Contact, PairLaw};
+use crate::contact::PairLaw;
 use crate::error::{Error, Field};
 use crate::hash::Fnv1a;
-use crate::neighbours::{Neighbours, Spread, OWNER_BITS, OWNER_MASK};
-use crate::params::{Counts, Params, Species, LARGE, SMALL};
+use crate::neighbours::Neighbours;
+use crate::params::{params_words, Counts, Params, Species, LARGE, SMALL};
 use crate::settings::Settings;
-use crate::torus::Torus;
-use crate::tray::tray_velocity;
+use crate::torus::{Spread, Torus, DRIFT_LIMIT};
 
 /// Counters of work done, in the spirit of LAMMPS's end-of-run statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -415,354 +414,13 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
 
     /// Filter the near list (pairs within reach + a margin of `NEAR_FRACTION` of the larger
     /// diameter, at most half the skin) from the neighbour list.
-    fn filter_near(&mut self) {
+    pub(crate) fn filter_near(&mut self) {
         let margin = libm::fmin(NEAR_FRACTION * self.max_reach, 0.5 * self.nbr.held_skin());
         let mut near_sq = [0.0; 4];
         for (t, law) in self.laws.iter().flatten().enumerate() {
             near_sq[t] = Spread::<D>::within_sq(law.reach + margin, self.torus.per_cm);
         }
         self.nbr.filter_near(&self.pos, self.len, &near_sq, margin);
-    }
-
-    /// Advance `steps` steps. On an error the system stops (later calls answer
-    /// [`Error::NotReady`]) and the state is that of the failing step, for inspection. A
-    /// call that would carry the step count past `u64::MAX` is refused with
-    /// [`Error::StepCountOverflow`] before any step, and changes nothing.
-    pub fn step(&mut self, steps: u64) -> Result<(), Error> {
-        self.step_timed(steps, &mut NoClock)
-    }
-
-    /// [`step`](Self::step), telling `clock` where each phase of each step ends (see
-    /// [`crate::clock`]). The clock only observes: the result is bit-identical to `step`'s.
-    pub fn step_timed<C: Clock>(&mut self, steps: u64, clock: &mut C) -> Result<(), Error> {
-        self.run(steps, clock, &mut NoSampler)
-    }
-
-    /// The checks of [`step_timed`](Self::step_timed), then `steps` steps with `sampler`
-    /// looking at each new state; an error stops the system.
-    pub(crate) fn run<C: Clock, S: Sampler<D, N, G, P>>(
-        &mut self,
-        steps: u64,
-        clock: &mut C,
-        sampler: &mut S,
-    ) -> Result<(), Error> {
-        if !self.ready {
-            return Err(Error::NotReady);
-        }
-        if self.step.checked_add(steps).is_none() {
-            return Err(Error::StepCountOverflow {
-                step: self.step,
-                steps,
-            });
-        }
-        if let Err(e) = self.advance(steps, clock, sampler) {
-            self.ready = false;
-            return Err(e);
-        }
-        Ok(())
-    }
-
-    /// `steps` velocity-Verlet steps: half kick, drift, forces at (r_{n+1}, v_{n+1/2},
-    /// t_{n+1}), half kick. The closing half kick of one step and the opening half kick and
-    /// drift of the next share one pass over the particles (the same operations in the same
-    /// order as two passes, so the same bits). The caller has checked that n + steps fits.
-    ///
-    /// `sampler` sees each new state as soon as its positions are final (after the drift
-    /// and n += 1; the closing half kick changes only velocities, which no sampler reads).
-    fn advance<C: Clock, S: Sampler<D, N, G, P>>(
-        &mut self,
-        steps: u64,
-        clock: &mut C,
-        sampler: &mut S,
-    ) -> Result<(), Error> {
-        if steps == 0 {
-            return Ok(());
-        }
-        let (mut moved, mut shrunk) = self.kick_drift::<false>()?;
-        clock.lap(Phase::Integration);
-        for remaining in (0..steps).rev() {
-            self.step += 1;
-            sampler.sample(self, clock)?;
-            let n = self.len;
-            if n > 0 && !self.nbr.covers(&moved, self.torus.unit, &self.pos[..n]) {
-                self.rebuild()?;
-            }
-            self.nbr.near_slack -= shrunk;
-            self.refresh_near();
-            clock.lap(Phase::Neighbours);
-            self.compute_forces()?;
-            clock.lap(Phase::Forces);
-            if remaining > 0 {
-                (moved, shrunk) = self.kick_drift::<true>()?;
-            } else {
-                self.close_kick()?;
-            }
-            clock.lap(Phase::Integration);
-        }
-        Ok(())
-    }
-
-    /// Filter the near list again if pair distances may have shrunk by its margin.
-    fn refresh_near(&mut self) {
-        if !(self.nbr.near_slack > 0.0) {
-            self.filter_near();
-        }
-    }
-
-    /// If `CLOSE`, the tray friction of the step just computed (added to its contact forces,
-    /// see [`compute_forces`](Self::compute_forces)) and its closing half kick
-    /// v += (dt/2) F/m; then the opening half kick and the drift of the next step, leaving
-    /// the force array cleared for the next evaluation. Returns the per-axis range of the
-    /// particles' fixed-point displacements since the neighbour list was built, and a bound
-    /// (cm) on how much any pair distance changed in this drift.
-    ///
-    /// The loop carries no early exits (so it stays branch-free); a failure is flagged and
-    /// the offending particle found afterwards.
-    fn kick_drift<const CLOSE: bool>(&mut self) -> Result<(Spread<D>, f64), Error> {
-        let n = self.len;
-        let dt_per_quantum = self.dt_per_quantum;
-        let shift = self.drift_shift;
-        let max_move = self.max_move;
-        let h = self.half_dt_over_mass;
-        let (mu, tray) = self.friction();
-        let mut spread = Spread::EMPTY;
-        // The box of this step's moves per axis, in quanta, and the sum of their lengths,
-        // which stays finite only if every move is finite.
-        // (The lower end is kept negated: a max compiles to one instruction, this min not.)
-        let mut move_lo_neg = [f64::NEG_INFINITY; D];
-        let mut move_hi = [f64::NEG_INFINITY; D];
-        let mut total = [0.0; D];
-        let (vel, force) = (&mut self.vel[..n], &mut self.force[..n]);
-        let (pos, species) = (&mut self.pos[..n], &self.species[..n]);
-        let reference = &self.nbr.reference[..n];
-        for i in 0..n {
-            let s = (species[i] & 1) as usize;
-            let h = h[s];
-            for a in 0..D {
-                let mut va = vel[i][a];
-                let mut fa = force[i][a];
-                if CLOSE {
-                    fa = with_friction(fa, mu[s], va, tray[a]);
-                }
-                // Used up: the next force evaluation accumulates into a cleared array.
-                force[i][a] = 0.0;
-                let kick = h * fa;
-                if CLOSE {
-                    va = flush_tiny(va + kick);
-                }
-                va = flush_tiny(va + kick);
-                vel[i][a] = va;
-                let x = va * dt_per_quantum;
-                total[a] += libm::fabs(x);
-                move_lo_neg[a] = if move_lo_neg[a] > -x {
-                    move_lo_neg[a]
-                } else {
-                    -x
-                };
-                move_hi[a] = if move_hi[a] > x { move_hi[a] } else { x };
-                let q = Torus::shift(pos[i][a], drift_units(x) << shift);
-                pos[i][a] = q;
-                spread.include(a, Torus::offset(q, reference[i][a]));
-            }
-        }
-        let mut moved_sq = 0.0;
-        let mut longest = 0.0f64;
-        for a in 0..D {
-            longest = longest.max(move_lo_neg[a]).max(move_hi[a]);
-            // Rounding moves each particle by at most half a quantum more.
-            let width = move_hi[a] + move_lo_neg[a] + 1.0;
-            moved_sq += width * width;
-        }
-        let finite = total.iter().fold(0.0, |t, a| t + a).is_finite();
-        if !(finite && longest <= max_move) {
-            if CLOSE && self.vel[..n].iter().flatten().any(|v| !v.is_finite()) {
-                // The closing kick of the step just computed went wrong.
-                return Err(self.non_finite());
-            }
-            // A longer move could carry a pair through each other between two steps.
-            let particle = (0..n)
-                .find(|&i| {
-                    (0..D).any(|a| !(libm::fabs(self.vel[i][a] * dt_per_quantum) <= max_move))
-                })
-                .unwrap_or(0);
-            return Err(Error::RunawayStep {
-                step: self.step.wrapping_add(1),
-                particle,
-            });
-        }
-        // No pair distance changed by more than the diagonal of the moves' box.
-        Ok((spread, libm::sqrt(moved_sq) * self.quantum_cm))
-    }
-
-    /// The tray friction and the closing half kick of the last step of a call.
-    fn close_kick(&mut self) -> Result<(), Error> {
-        let n = self.len;
-        let h = self.half_dt_over_mass;
-        let (mu, tray) = self.friction();
-        let mut finite = true;
-        let (vel, force, species) = (&mut self.vel[..n], &mut self.force[..n], &self.species[..n]);
-        for i in 0..n {
-            let s = (species[i] & 1) as usize;
-            for a in 0..D {
-                let fa = with_friction(force[i][a], mu[s], vel[i][a], tray[a]);
-                force[i][a] = fa;
-                let va = flush_tiny(vel[i][a] + h[s] * fa);
-                vel[i][a] = va;
-                finite &= va.is_finite();
-            }
-        }
-        if !finite {
-            return Err(self.non_finite());
-        }
-        Ok(())
-    }
-
-    /// Add the tray friction of Eq. 2, -mu_i (v_i - v_tray), to the contact forces (the
-    /// pass the integrator otherwise shares with the closing half kick).
-    fn add_friction(&mut self) {
-        let n = self.len;
-        let (mu, tray) = self.friction();
-        let (vel, force, species) = (&self.vel[..n], &mut self.force[..n], &self.species[..n]);
-        for i in 0..n {
-            let s = (species[i] & 1) as usize;
-            for a in 0..D {
-                force[i][a] = with_friction(force[i][a], mu[s], vel[i][a], tray[a]);
-            }
-        }
-    }
-
-    /// The tray friction coefficients mu_L, mu_S and the tray velocity at the current step.
-    #[inline(always)]
-    fn friction(&self) -> ([f64; 2], [f64; D]) {
-        let p = &self.params;
-        let mut tray = [0.0; D];
-        tray[0] = tray_velocity(p.amplitude, p.frequency, p.dt, self.step);
-        (
-            [p.species[0].tray_friction, p.species[1].tray_friction],
-            tray,
-        )
-    }
-
-    /// The error for a step whose half kick left a non-finite velocity: the first such
-    /// particle.
-    fn non_finite(&self) -> Error {
-        let particle = (0..self.len)
-            .find(|&i| !self.vel[i].iter().all(|v| v.is_finite()))
-            .unwrap_or(0);
-        Error::NonFinite {
-            step: self.step,
-            particle,
-        }
-    }
-
-    /// The contact forces of Eq. 2 at the current coordinates and velocities, accumulated
-    /// into the force array, which the pass before (`kick_drift`, or `start`) cleared. The
-    /// tray friction, which Eq. 2 adds after all contacts, is added by the pass that follows
-    /// (`kick_drift`, `close_kick` or `add_friction`), which reads the same velocities.
-    fn compute_forces(&mut self) -> Result<(), Error> {
-        let p = &self.params;
-        let stiffness = p.stiffness;
-        let unit = self.torus.unit;
-        // Whole arrays, read through `slot`: the listed indices are below n <= N.
-        let (pos, vel) = (&self.pos, &self.vel);
-        let force = &mut self.force;
-        let [[ll, ls], [sl, ss]] = self.laws;
-        let laws_flat = [ll, ls, sl, ss];
-        let near = self.nbr.near_from..self.nbr.near_to;
-        let (owners, partners) = (&self.nbr.owners[near.clone()], &self.nbr.partners[near]);
-        let mut contacts = 0u64;
-        let mut deepest = 0.0f64;
-        // The listed pairs in order (rows ascending, partners ascending), in chunks: first
-        // the touching pairs of a chunk are picked without branching on the (random) contact
-        // test, then their forces are added to i and subtracted from j. So particle i sums
-        // its partners in ascending index, the order the whole kernel is defined by.
-        // The first pass tests each listed pair on its offset in blocks of 2^32 units (the
-        // offsets' high halves, exact in f64; see `Spread`) against the reach widened by two
-        // blocks, which keeps every touching pair and now and then one a few 1e-8 cm apart;
-        // the exact test in cm follows in `contact_force_at`, so the result bits are those
-        // of testing in cm alone.
-        let mut near_sq = [0.0; 4];
-        for (t, law) in laws_flat.iter().enumerate() {
-            near_sq[t] = Spread::<D>::within_sq(law.reach, self.torus.per_cm);
-        }
-        // Per picked pair of a chunk: the pair (its owner and partner entries) and its
-        // fixed-point offset.
-        let mut touching = [[0u32; 2]; CHUNK];
-        let mut offsets = [[0i64; D]; CHUNK];
-        for (owner_chunk, partner_chunk) in owners.chunks(CHUNK).zip(partners.chunks(CHUNK)) {
-            let mut m = 0;
-            let near = |owner: u32, partner: u32| {
-                let (i, j) = ((owner & OWNER_MASK) as usize, partner as usize);
-                let off = Torus::offsets(slot(pos, i), slot(pos, j));
-                let d_sq = Spread::block_length_sq(&off);
-                (d_sq <= near_sq[(owner >> OWNER_BITS) as usize], off)
-            };
-            // Two pairs a turn, walked by slices (no index to check against the chunk).
-            let pairs = owner_chunk
-                .chunks_exact(2)
-                .zip(partner_chunk.chunks_exact(2));
-            for (o, p) in pairs {
-                let ((n0, o0), (n1, o1)) = (near(o[0], p[0]), near(o[1], p[1]));
-                // m is at most the number of pairs before this one, below CHUNK.
-                touching[m % CHUNK] = [o[0], p[0]];
-                offsets[m % CHUNK] = o0;
-                m += n0 as usize;
-                touching[m % CHUNK] = [o[1], p[1]];
-                offsets[m % CHUNK] = o1;
-                m += n1 as usize;
-            }
-            if let (&[owner], &[partner]) = (
-                owner_chunk.chunks_exact(2).remainder(),
-                partner_chunk.chunks_exact(2).remainder(),
-            ) {
-                let (n0, o0) = near(owner, partner);
-                touching[m % CHUNK] = [owner, partner];
-                offsets[m % CHUNK] = o0;
-                m += n0 as usize;
-            }
-            for (&[owner, partner], off) in touching[..m].iter().zip(&offsets[..m]) {
-                let (i, j) = ((owner & OWNER_MASK) as usize, partner as usize);
-                let mut dr = [0.0; D];
-                for a in 0..D {
-                    dr[a] = off[a] as f64 * unit;
-                }
-                let d_sq = squared_length(dr);
-                let law = &laws_flat[(owner >> OWNER_BITS) as usize];
-                let relative_velocity = || {
-                    let mut dv = [0.0; D];
-                    for a in 0..D {
-                        dv[a] = slot(vel, i)[a] - slot(vel, j)[a];
-                    }
-                    dv
-                };
-                match contact_force_at(dr, d_sq, relative_velocity, law, stiffness) {
-                    Contact::Apart => {}
-                    Contact::Force(f, overlap) => {
-                        contacts += 1;
-                        deepest = if overlap > deepest { overlap } else { deepest };
-                        for a in 0..D {
-                            slot_mut(force, i)[a] += f[a];
-                            slot_mut(force, j)[a] -= f[a];
-                        }
-                    }
-                    Contact::TooDeep(overlap) => {
-                        return Err(Error::DeepOverlap {
-                            step: self.step,
-                            i,
-                            j,
-                            overlap,
-                            limit: law.max_overlap,
-                        })
-                    }
-                }
-            }
-        }
-        self.counters.contacts = contacts;
-        self.counters.deepest_overlap = deepest;
-        if deepest > self.counters.deepest_overlap_seen {
-            self.counters.deepest_overlap_seen = deepest;
-        }
-        Ok(())
     }
 
     /// Set the neighbour-list skin, cm (default 0: automatic, 0.35 D_max). Results do not
@@ -993,32 +651,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> core::fmt::
     }
 }
 
-/// What looks at each new state inside the integrator's loop (the 1D meter), reading only
-/// positions, species and the step count.
-pub(crate) trait Sampler<const D: usize, const N: usize, const G: usize, const P: usize> {
-    /// Look at `sys` after a step; the time it takes is [`Phase::Sampling`].
-    fn sample<C: Clock>(&mut self, sys: &System<D, N, G, P>, clock: &mut C) -> Result<(), Error>;
-}
-
-/// The sampler of a plain step: nothing, at no cost.
-pub(crate) struct NoSampler;
-
-impl<const D: usize, const N: usize, const G: usize, const P: usize> Sampler<D, N, G, P>
-    for NoSampler
-{
-    #[inline(always)]
-    fn sample<C: Clock>(&mut self, _: &System<D, N, G, P>, _: &mut C) -> Result<(), Error> {
-        Ok(())
-    }
-}
-
-/// Eq. 2's tray friction added to the contact force `f` along one axis:
-/// f - mu (v - v_tray). The one definition the three passes that add it share.
-#[inline(always)]
-fn with_friction(f: f64, mu: f64, v: f64, tray: f64) -> f64 {
-    f - mu * (v - tray)
-}
-
 /// The velocity floor, cm/s: after every half kick, and when a state is loaded, a velocity
 /// component whose magnitude is below it is set to exactly +0 (MODEL.md section 6).
 ///
@@ -1049,69 +681,6 @@ pub(crate) fn flush_tiny(v: f64) -> f64 {
     }
 }
 
-/// Entry `i` of a full-capacity array, for an `i` the caller knows to be below `N`. When
-/// `N` is a power of two the index is masked rather than checked (the same entry, without
-/// a compare and branch per access in the force loop); otherwise it is checked as usual.
-#[inline(always)]
-pub(crate) fn slot<T, const N: usize>(array: &[T; N], i: usize) -> &T {
-    debug_assert!(i < N);
-    if N.is_power_of_two() {
-        &array[i & (N - 1)]
-    } else {
-        &array[i]
-    }
-}
-
-/// [`slot`] for writing.
-#[inline(always)]
-pub(crate) fn slot_mut<T, const N: usize>(array: &mut [T; N], i: usize) -> &mut T {
-    debug_assert!(i < N);
-    if N.is_power_of_two() {
-        &mut array[i & (N - 1)]
-    } else {
-        &mut array[i]
-    }
-}
-
-/// `x` rounded to the nearest integer, ties to even (symmetric, so mirroring stays exact),
-/// for |x| < 2^51: adding 1.5 * 2^52 rounds x to an integer in the binade where one ulp is 1,
-/// and the bits of that sum then differ from the constant's by exactly that integer. No
-/// library call, no range checks (the caller checks |x| <= the largest move), and the same
-/// plain f64 add on every machine. Out of range or not finite, the result is meaningless
-/// but harmless (wrapping).
-#[inline(always)]
-fn drift_units(x: f64) -> i64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-    ((x + MAGIC).to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64)
-}
-
-/// Moves stay below this many drift quanta, so [`drift_units`] is exact.
-const DRIFT_LIMIT: f64 = 2_251_799_813_685_248.0; // 2^51
-
-/// The parameters as the canonical sequence of 14 numbers used by the hash and snapshots.
-pub(crate) fn params_words(p: &Params) -> [f64; 14] {
-    let [l, s] = p.species;
-    [
-        p.box_size,
-        p.dt,
-        p.stiffness,
-        p.amplitude,
-        p.frequency,
-        l.mass,
-        l.diameter,
-        l.tray_friction,
-        s.mass,
-        s.diameter,
-        s.tray_friction,
-        p.restitution[0][0],
-        p.restitution[0][1],
-        p.restitution[1][1],
-    ]
-}
-
-/// Pairs handled per batch in the force loop.
-const CHUNK: usize = 64;
-
 pub use crate::settings::{DEFAULT_OVERLAP_LIMIT, DEFAULT_SKIN_FRACTION};
 
 /// Largest move of a particle in one step, as a fraction of the shortest contact
@@ -1136,7 +705,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Default
 
 #[cfg(test)]
 mod tests {
-    use super::{drift_units, System, DRIFT_LIMIT};
+    use super::System;
+    use crate::torus::{drift_units, DRIFT_LIMIT};
 
     /// Round half to even by plain comparisons, for |x| < 2^52.
     fn reference_round_even(x: f64) -> i64 {

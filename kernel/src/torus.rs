@@ -5,6 +5,16 @@
 //! displacement of two coordinates is their wrapping difference read as an `i64`, so every
 //! pair displacement is exact in fixed point and is rounded once, to f64, when read. The
 //! resolution is W / 2^64 (2.2e-18 cm at W = 40).
+//!
+//! Also here: the displacement bound of the neighbour check ([`Spread`], in blocks of 2^32
+//! units) and the two roundings of a real length to fixed point. Positions and placement
+//! moves ([`Torus::coordinate`], [`Torus::units`]) round to nearest, ties away from zero,
+//! over the whole range up to W/8 of a move. The integrator's drift (`drift_units`) rounds
+//! ties to even with one f64 add (the 1.5 * 2^52 trick), which is exact only below 2^51
+//! drift quanta, the step's bound, and costs one add per axis in the fused loop. Both are
+//! symmetric, so mirroring stays exact. They stay two: either rule in the other's place
+//! changes the bits at exact ties (of placements or of steps), and so could change the
+//! golden values, which this module promises not to.
 
 /// 2^64 as f64 (exact).
 const TWO_POW_64: f64 = 18_446_744_073_709_551_616.0;
@@ -116,6 +126,79 @@ pub(crate) fn round_half_away(x: f64) -> i64 {
     t.wrapping_add((frac >= 0.5) as i64)
         .wrapping_sub((frac <= -0.5) as i64)
 }
+
+/// The per-axis range of the particles' fixed-point displacements since the list was built,
+/// kept in whole blocks of 2^32 units (the offset's high half, which the integrator can
+/// track in f64 lanes). An offset o lies in [block(o), block(o) + 1) blocks, so the range
+/// is a bound, and a tight one: a block is 9e-9 cm at W = 40.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Spread<const D: usize> {
+    pub(crate) lo: [f64; D],
+    pub(crate) hi: [f64; D],
+}
+
+impl<const D: usize> Spread<D> {
+    /// Units per block, halved.
+    pub(crate) const HALF_BLOCK: f64 = 2_147_483_648.0; // 2^31
+
+    /// No displacement seen yet.
+    pub const EMPTY: Spread<D> = Spread {
+        lo: [f64::INFINITY; D],
+        hi: [f64::NEG_INFINITY; D],
+    };
+
+    /// The block of a fixed-point offset: floor(o / 2^32), exact in f64.
+    #[inline(always)]
+    pub fn block(offset: i64) -> f64 {
+        (offset >> 32) as i32 as f64
+    }
+
+    /// The squared length, in blocks, of a fixed-point displacement (each axis by its
+    /// block; exact in f64 up to the sum's rounding).
+    #[inline(always)]
+    pub fn block_length_sq(offset: &[i64; D]) -> f64 {
+        let mut d_sq = 0.0;
+        for &o in offset {
+            let d = Self::block(o);
+            d_sq += d * d;
+        }
+        d_sq
+    }
+
+    /// The bound for [`block_length_sq`](Self::block_length_sq) that keeps every pair
+    /// closer than `distance` cm on a torus of `per_cm` units per cm: the distance in
+    /// blocks widened by two (each axis's block is off by less than one), squared. It
+    /// keeps, now and then, a pair a few 1e-8 cm further (at W = 40), which the exact
+    /// tests that follow it sort out.
+    #[inline(always)]
+    pub fn within_sq(distance: f64, per_cm: f64) -> f64 {
+        let r = distance * (per_cm * (1.0 / 4_294_967_296.0)) + 2.0;
+        r * r
+    }
+
+    /// Widen the range along axis `a` to hold `offset`.
+    #[inline(always)]
+    pub fn include(&mut self, a: usize, offset: i64) {
+        let b = Self::block(offset);
+        self.lo[a] = if b < self.lo[a] { b } else { self.lo[a] };
+        self.hi[a] = if b > self.hi[a] { b } else { self.hi[a] };
+    }
+}
+
+/// `x` rounded to the nearest integer, ties to even (symmetric, so mirroring stays exact),
+/// for |x| < 2^51: adding 1.5 * 2^52 rounds x to an integer in the binade where one ulp is 1,
+/// and the bits of that sum then differ from the constant's by exactly that integer. No
+/// library call, no range checks (the caller checks |x| <= the largest move), and the same
+/// plain f64 add on every machine. Out of range or not finite, the result is meaningless
+/// but harmless (wrapping).
+#[inline(always)]
+pub(crate) fn drift_units(x: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    ((x + MAGIC).to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64)
+}
+
+/// Moves stay below this many drift quanta, so [`drift_units`] is exact.
+pub(crate) const DRIFT_LIMIT: f64 = 2_251_799_813_685_248.0; // 2^51
 
 #[cfg(test)]
 mod tests {
