@@ -3,7 +3,8 @@
 //! read the state.
 
 use crate::error::{Error, Field};
-use crate::params::{Species, LARGE, SMALL};
+use crate::hash::Fnv1a;
+use crate::params::{params_words, Species, LARGE, SMALL};
 use crate::system::System;
 use crate::torus::Torus;
 
@@ -237,5 +238,87 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 have: count,
             }),
         }
+    }
+}
+
+/// The state's conserved-quantity and bookkeeping reads: energies, momentum, the hash.
+impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
+    /// Total kinetic energy, erg.
+    pub fn kinetic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for i in 0..self.len {
+            let m = self.params.species[self.species[i] as usize].mass;
+            for a in 0..D {
+                e += 0.5 * m * self.vel[i][a] * self.vel[i][a];
+            }
+        }
+        e
+    }
+    /// Total elastic energy of the contacts, erg: sum over touching pairs of k overlap^2 / 2.
+    pub fn elastic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for i in 0..self.len {
+            let si = self.species[i] as usize;
+            for &j in self.nbr.row(i) {
+                let j = j as usize;
+                let law = &self.laws[si][self.species[j] as usize];
+                let mut d_sq = 0.0;
+                for a in 0..D {
+                    let d = self.torus.displacement(self.pos[i][a], self.pos[j][a]);
+                    d_sq += d * d;
+                }
+                if d_sq <= law.reach_sq {
+                    let overlap = law.reach - libm::sqrt(d_sq);
+                    e += 0.5 * self.params.stiffness * overlap * overlap;
+                }
+            }
+        }
+        e
+    }
+    /// Total momentum, g cm/s.
+    pub fn momentum(&self) -> [f64; D] {
+        let mut p = [0.0; D];
+        for i in 0..self.len {
+            let m = self.params.species[self.species[i] as usize].mass;
+            for a in 0..D {
+                p[a] += m * self.vel[i][a];
+            }
+        }
+        p
+    }
+
+    /// 64-bit FNV-1a hash of the canonical state. The byte stream, all integers and f64
+    /// bit patterns little-endian:
+    /// 1. the ASCII tag `shaketray/state/v1`;
+    /// 2. D, the particle count and the step count n, as u64;
+    /// 3. W, dt, k, A, nu; m, D, mu of L then of S; e_LL, e_LS, e_SS (f64);
+    /// 4. for each particle in index order: its species code (one byte), its fixed-point
+    ///    coordinates (u64 per axis), its velocity and its carried force (f64 per axis).
+    ///
+    /// The carried force is part of the integrator's state (it was computed from the
+    /// half-step velocity), so two states that agree in it continue identically.
+    /// Capacity, skin, cell grid and counters do not enter.
+    pub fn state_hash(&self) -> u64 {
+        let mut h = Fnv1a::new();
+        h.bytes(b"shaketray/state/v1");
+        h.u64(D as u64);
+        h.u64(self.len as u64);
+        h.u64(self.step);
+        for v in params_words(&self.params) {
+            h.f64(v);
+        }
+        for i in 0..self.len {
+            h.bytes(&[self.species[i]]);
+            for a in 0..D {
+                h.u64(self.pos[i][a]);
+            }
+            for a in 0..D {
+                h.f64(self.vel[i][a]);
+            }
+            for a in 0..D {
+                h.f64(self.force[i][a]);
+            }
+        }
+        h.finish()
     }
 }

@@ -204,6 +204,51 @@ pub(crate) const DRIFT_LIMIT: f64 = 2_251_799_813_685_248.0; // 2^51
 mod tests {
     use super::*;
 
+    /// Round half to even by plain comparisons, for |x| < 2^52.
+    fn reference_round_even(x: f64) -> i64 {
+        let f = libm::floor(x);
+        let frac = x - f;
+        let f = f as i64;
+        if frac > 0.5 || (frac == 0.5 && f % 2 != 0) {
+            f + 1
+        } else {
+            f
+        }
+    }
+
+    #[test]
+    fn drift_rounding_is_round_half_even_and_symmetric() {
+        let mut r = crate::rng::SplitMix64::new(11);
+        let specials = [
+            0.0,
+            -0.0,
+            0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            DRIFT_LIMIT - 1.0,
+            DRIFT_LIMIT - 0.5,
+        ];
+        let mut cases = specials.to_vec();
+        for _ in 0..200_000 {
+            let e = (r.next_u64() % 62) as i32 - 10; // 2^-10 .. 2^51
+            let m = r.next_unit() + 1.0;
+            let mut x = libm::ldexp(m, e);
+            if x >= DRIFT_LIMIT {
+                x = DRIFT_LIMIT - 1.0;
+            }
+            if r.next_u64() & 1 == 1 {
+                x = libm::floor(x) + 0.5;
+            }
+            cases.push(x);
+        }
+        for x in cases {
+            assert_eq!(drift_units(x), reference_round_even(x), "{x}");
+            assert_eq!(drift_units(-x), -drift_units(x), "mirror {x}");
+        }
+    }
+
     #[test]
     fn fast_rounding_matches_libm() {
         let mut r = crate::rng::SplitMix64::new(3);
