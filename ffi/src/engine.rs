@@ -99,6 +99,31 @@ type Huge1 = Handle<1, { HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs
 
 pub(crate) use shaketray_kernel::tiers::MAX_PARTICLES;
 
+/// `$body` with `$H` the handle type of `$tier`: the one place that pairs each tier with
+/// its type, which the table, the placement and the dispatch below all go through.
+macro_rules! for_tier {
+    ($tier:expr, $H:ident => $body:expr) => {
+        match $tier {
+            Tier::Flat2D => {
+                type $H = Flat2;
+                $body
+            }
+            Tier::Huge2D => {
+                type $H = Huge2;
+                $body
+            }
+            Tier::Line1D => {
+                type $H = Line1;
+                $body
+            }
+            Tier::Huge1D => {
+                type $H = Huge1;
+                $body
+            }
+        }
+    };
+}
+
 /// The tier a head's stored `tier` names, if any (a corrupt head may hold anything).
 fn tier_of(stored: u32) -> Option<&'static TierLayout> {
     TIERS.iter().find(|t| t.tier as u32 == stored)
@@ -110,25 +135,24 @@ pub(crate) struct TierLayout {
     pub(crate) layout: Layout,
 }
 
+/// The memory of a handle of `tier`.
+const fn tier_layout(tier: Tier) -> TierLayout {
+    TierLayout {
+        tier,
+        layout: for_tier!(tier, H => Layout::new::<H>()),
+    }
+}
+
 /// In the order of `Tier::ALL` (the smallest first within each dimension).
-pub(crate) const TIERS: [TierLayout; 4] = [
-    TierLayout {
-        tier: Tier::Flat2D,
-        layout: Layout::new::<Flat2>(),
-    },
-    TierLayout {
-        tier: Tier::Huge2D,
-        layout: Layout::new::<Huge2>(),
-    },
-    TierLayout {
-        tier: Tier::Line1D,
-        layout: Layout::new::<Line1>(),
-    },
-    TierLayout {
-        tier: Tier::Huge1D,
-        layout: Layout::new::<Huge1>(),
-    },
-];
+pub(crate) const TIERS: [TierLayout; 4] = {
+    let [a, b, c, d] = Tier::ALL;
+    [
+        tier_layout(a),
+        tier_layout(b),
+        tier_layout(c),
+        tier_layout(d),
+    ]
+};
 
 /// The smallest tier of `dimension` that holds `capacity` particles.
 pub(crate) fn pick_tier(dimension: u32, capacity: usize) -> Result<&'static TierLayout, Failure> {
@@ -171,12 +195,7 @@ pub(crate) unsafe fn place(
         profile: Profile::default(),
         error: Message::new(),
     });
-    match tier.tier {
-        Tier::Flat2D => Flat2::place_meter(mem),
-        Tier::Huge2D => Huge2::place_meter(mem),
-        Tier::Line1D => Line1::place_meter(mem),
-        Tier::Huge1D => Huge1::place_meter(mem),
-    }
+    for_tier!(tier.tier, H => H::place_meter(mem));
     head
 }
 
@@ -217,12 +236,7 @@ pub(crate) unsafe fn resolve<'a>(head: *mut Head) -> Result<&'a mut dyn Engine, 
             (*head).tier
         ));
     };
-    Ok(match tier.tier {
-        Tier::Flat2D => &mut *(head as *mut Flat2),
-        Tier::Huge2D => &mut *(head as *mut Huge2),
-        Tier::Line1D => &mut *(head as *mut Line1),
-        Tier::Huge1D => &mut *(head as *mut Huge1),
-    })
+    Ok(for_tier!(tier.tier, H => &mut *(head as *mut H) as &mut dyn Engine))
 }
 
 /// Release a live handle: mark it dead and, if the library allocated it, free it.
