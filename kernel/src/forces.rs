@@ -25,8 +25,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let force = &mut self.force;
         let [[ll, ls], [sl, ss]] = self.laws;
         let laws_flat = [ll, ls, sl, ss];
-        let near = self.nbr.near_from..self.nbr.near_to;
-        let (owners, partners) = (&self.nbr.owners[near.clone()], &self.nbr.partners[near]);
+        let (owners, partners) = self.nbr.near_pairs();
         let mut contacts = 0u64;
         let mut deepest = 0.0f64;
         // The listed pairs in order (rows ascending, partners ascending), in chunks: first

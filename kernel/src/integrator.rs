@@ -74,7 +74,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             if n > 0 && !self.nbr.covers(&moved, self.torus.unit, &self.pos[..n]) {
                 self.rebuild()?;
             }
-            self.nbr.near_slack -= shrunk;
+            self.nbr.near_shrunk(shrunk);
             self.refresh_near();
             clock.lap(Phase::Neighbours);
             self.compute_forces()?;
@@ -91,7 +91,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
 
     /// Filter the near list again if pair distances may have shrunk by its margin.
     pub(crate) fn refresh_near(&mut self) {
-        if !(self.nbr.near_slack > 0.0) {
+        if self.nbr.near_is_stale() {
             self.filter_near();
         }
     }
@@ -121,7 +121,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let mut total = [0.0; D];
         let (vel, force) = (&mut self.vel[..n], &mut self.force[..n]);
         let (pos, species) = (&mut self.pos[..n], &self.species[..n]);
-        let reference = &self.nbr.reference[..n];
+        let reference = &self.nbr.references()[..n];
         for i in 0..n {
             let s = (species[i] & 1) as usize;
             let h = h[s];

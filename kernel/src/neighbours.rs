@@ -19,32 +19,32 @@ use crate::torus::{Spread, Torus};
 /// holding up to `P` pairs.
 pub(crate) struct Neighbours<const D: usize, const N: usize, const G: usize, const P: usize> {
     /// All rows, back to back: row i is `partners[row_end[i-1]..row_end[i]]`.
-    pub(crate) partners: [u32; P],
+    partners: [u32; P],
     /// The row (first particle i) of each listed pair, so the pairs can be walked flat,
     /// with the pair's species combination 2 s_i + s_j in the top two bits.
-    pub(crate) owners: [u32; P],
-    pub(crate) row_end: [u32; N],
+    owners: [u32; P],
+    row_end: [u32; N],
     /// Coordinates when the list was built.
-    pub(crate) reference: [[u64; D]; N],
+    reference: [[u64; D]; N],
     /// Scratch: end of each cell's run in `cell_next` (also lent to the order parameter).
-    pub(crate) cell_head: [u32; G],
+    cell_head: [u32; G],
     /// Scratch: the particles, sorted by cell.
     cell_next: [u32; N],
     /// Skin of the list now held (0 after an overflow fallback), cm.
     held_skin: f64,
     /// Number of list builds, and of builds that overflowed a row and fell back to skin 0.
-    pub(crate) builds: u64,
-    pub(crate) fallbacks: u64,
+    builds: u64,
+    fallbacks: u64,
     /// Cells per side of the last build.
-    pub(crate) cells_per_side: usize,
+    cells_per_side: usize,
     /// The near list: the listed pairs that were within reach + margin when it was last
     /// filtered, in list order, as the range `near_from..near_to` of the pair storage
     /// (after the list itself, or the whole list when there is no room).
-    pub(crate) near_from: usize,
-    pub(crate) near_to: usize,
+    near_from: usize,
+    near_to: usize,
     /// How much pair distances may still shrink (cm) before the near list must be
     /// filtered again; not positive: filter before the next use.
-    pub(crate) near_slack: f64,
+    near_slack: f64,
 }
 
 /// Bits of a particle index in [`Neighbours::owners`]; the two above hold the pair type.
@@ -172,6 +172,50 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         // 2 |dr - u| <= skin, with a margin far above round-off (NaN for an empty spread:
         // false, so the exact pass decides).
         4.0 * half_diag_sq < self.held_skin * self.held_skin * 0.999
+    }
+
+    /// The near list, as its pairs' rows (with the pair type in the top bits, see
+    /// [`OWNER_BITS`]) and partners, in list order.
+    #[inline(always)]
+    pub(crate) fn near_pairs(&self) -> (&[u32], &[u32]) {
+        let near = self.near_from..self.near_to;
+        (&self.owners[near.clone()], &self.partners[near])
+    }
+
+    /// Pair distances may have shrunk by `by` cm more since the near list was filtered.
+    #[inline(always)]
+    pub(crate) fn near_shrunk(&mut self, by: f64) {
+        self.near_slack -= by;
+    }
+
+    /// Whether the near list must be filtered again before its next use (NaN included).
+    #[inline(always)]
+    pub(crate) fn near_is_stale(&self) -> bool {
+        !(self.near_slack > 0.0)
+    }
+
+    /// The coordinates the list was built at, for all `N` slots.
+    #[inline(always)]
+    pub(crate) fn references(&self) -> &[[u64; D]; N] {
+        &self.reference
+    }
+
+    /// The cell grid's storage, lent as scratch (the order parameter's counts); the list
+    /// does not need it between builds.
+    pub(crate) fn cell_scratch(&mut self) -> &mut [u32; G] {
+        &mut self.cell_head
+    }
+
+    /// List builds so far, and of those the ones that fell back to skin 0.
+    pub(crate) fn builds(&self) -> u64 {
+        self.builds
+    }
+    pub(crate) fn fallbacks(&self) -> u64 {
+        self.fallbacks
+    }
+    /// Start the build counts again (a new or restored state).
+    pub(crate) fn reset_counts(&mut self) {
+        (self.builds, self.fallbacks) = (0, 0);
     }
 
     /// Skin of the list now held, cm (0 after an overflow fallback, negative if none).

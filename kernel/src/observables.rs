@@ -142,7 +142,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let (area_l, area_s) = (d_l * d_l, d_s * d_s);
         let n = self.len;
         let (pos, species) = (&self.pos[..n], &self.species[..n]);
-        let words = &mut self.nbr.cell_head[..];
+        let words = &mut self.nbr.cell_scratch()[..];
         if n < 1 << 16 && 4 * cells <= G {
             // Counts of both species packed in one word per cell (L in the low half, S in
             // the high half: no cell can hold 2^16), in four copies filled by turns, so

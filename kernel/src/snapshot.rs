@@ -311,7 +311,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// those to be the same too saves these coordinates beside the snapshot and hands them
     /// to [`rebuild_neighbours_at`](Self::rebuild_neighbours_at) after the restore.
     pub fn neighbour_reference(&self) -> &[[u64; D]] {
-        &self.nbr.reference[..self.len]
+        &self.nbr.references()[..self.len]
     }
 
     /// Build the neighbour list at `reference`, the [`neighbour_reference`] of the system
@@ -345,8 +345,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         self.pos[..n].swap_with_slice(reference);
         let built = self.rebuild();
         self.pos[..n].swap_with_slice(reference);
-        self.nbr.builds = 0;
-        self.nbr.fallbacks = 0;
+        self.nbr.reset_counts();
         self.counters.neighbour_builds = 0;
         self.counters.neighbour_fallbacks = 0;
         if built.is_err() {

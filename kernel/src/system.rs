@@ -245,8 +245,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         self.skin = self.skin_settings().skin_for(params);
         self.step = 0;
         self.counters = Counters::default();
-        self.nbr.builds = 0;
-        self.nbr.fallbacks = 0;
+        self.nbr.reset_counts();
         self.nbr.invalidate();
         self.len = len;
     }
@@ -400,8 +399,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         ) {
             Ok(pairs) => {
                 self.counters.listed_pairs = pairs as u64;
-                self.counters.neighbour_builds = self.nbr.builds;
-                self.counters.neighbour_fallbacks = self.nbr.fallbacks;
+                self.counters.neighbour_builds = self.nbr.builds();
+                self.counters.neighbour_fallbacks = self.nbr.fallbacks();
                 Ok(())
             }
             Err(particle) => Err(Error::Crowded {
