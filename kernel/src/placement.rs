@@ -15,25 +15,8 @@ use crate::system::System;
 use crate::torus::Spread;
 use crate::torus::Torus;
 
-/// How hard the placement tries.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlacementOptions {
-    /// Largest overlap allowed in the result, as a fraction of the pair's smaller
-    /// diameter (MODEL.md: 1%, i.e. 5e-3 cm for pairs with an S particle, 1e-2 cm for L-L
-    /// pairs).
-    pub tolerance_fraction: f64,
-    /// Relaxation iterations before giving up.
-    pub max_iterations: u32,
-}
-
-impl Default for PlacementOptions {
-    fn default() -> Self {
-        PlacementOptions {
-            tolerance_fraction: 0.01,
-            max_iterations: 100_000,
-        }
-    }
-}
+// `PlacementOptions` is one of the run's settings, so it is defined beside `Settings`.
+pub use crate::settings::PlacementOptions;
 
 /// What the placement did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

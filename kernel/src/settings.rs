@@ -8,7 +8,26 @@
 
 use crate::error::{Error, Field};
 use crate::params::Params;
-use crate::placement::PlacementOptions;
+
+/// How hard the placement tries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlacementOptions {
+    /// Largest overlap allowed in the result, as a fraction of the pair's smaller
+    /// diameter (MODEL.md: 1%, i.e. 5e-3 cm for pairs with an S particle, 1e-2 cm for L-L
+    /// pairs).
+    pub tolerance_fraction: f64,
+    /// Relaxation iterations before giving up.
+    pub max_iterations: u32,
+}
+
+impl Default for PlacementOptions {
+    fn default() -> Self {
+        PlacementOptions {
+            tolerance_fraction: 0.01,
+            max_iterations: 100_000,
+        }
+    }
+}
 
 /// Default overlap limit, as a fraction of the pair's contact distance. The paper's soft
 /// contacts (k = 1e4) overlap deeply: measured maxima over the first 20-30 s, as fractions
