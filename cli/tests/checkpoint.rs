@@ -8,18 +8,16 @@
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use serde_json::Value;
 
-const BIN: &str = env!("CARGO_BIN_EXE_shaketray");
+mod common;
+use common::{everything, ok, shaketray, BIN};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("shaketray-ckpt-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("ckpt", name)
 }
 
 fn args_with(base: &[&str], out: &Path, extra: &[&str]) -> Vec<String> {
@@ -30,56 +28,10 @@ fn args_with(base: &[&str], out: &Path, extra: &[&str]) -> Vec<String> {
     a
 }
 
-fn shaketray(args: &[String]) -> Output {
-    Command::new(BIN).args(args).output().expect("runs")
-}
-
-fn ok(args: &[String]) -> Output {
-    let out = shaketray(args);
-    assert!(
-        out.status.success(),
-        "shaketray {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
 /// Relative path -> bytes of every finished file under `dir` (temporary files, whose names
 /// start with '.', excluded).
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(dir).unwrap().flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            let p = e.path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else if !name.starts_with('.') {
-                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
-/// Every byte of every file under `dir`, temporary files included.
-fn everything(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
+    common::finished_files(dir)
 }
 
 /// summary.json without what may differ between an interrupted and an uninterrupted run:

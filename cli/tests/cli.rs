@@ -4,30 +4,19 @@
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_shaketray");
+mod common;
+use common::{shaketray, BIN};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("shaketray-cli-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("cli", name)
 }
 
-fn shaketray(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("runs")
-}
-
+/// The stdout of a run that must succeed.
 fn ok(args: &[&str]) -> String {
-    let out = shaketray(args);
-    assert!(
-        out.status.success(),
-        "shaketray {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    common::stdout(&common::ok(args))
 }
 
 fn json(path: &Path) -> serde_json::Value {

@@ -6,27 +6,11 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_shaketray");
+mod common;
+use common::{ok, shaketray, BIN};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("shaketray-files-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn shaketray(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("runs")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let out = shaketray(args);
-    assert!(
-        out.status.success(),
-        "shaketray {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+    common::scratch("files", name)
 }
 
 fn stdout(o: &Output) -> String {

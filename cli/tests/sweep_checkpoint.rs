@@ -11,13 +11,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_shaketray");
+mod common;
+use common::{everything, BIN};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("shaketray-sweepck-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("sweepck", name)
 }
 
 /// Four 2D points of 20,000 steps (about 0.4 to 1.7 s each in a debug build).
@@ -46,37 +44,12 @@ fn sweep_args(out: &Path, jobs: usize, extra: &[&str]) -> Vec<String> {
 }
 
 fn run(args: &[String]) -> Output {
-    Command::new(BIN).args(args).output().expect("runs")
+    common::shaketray(args)
 }
 
+/// The stderr of a run that must succeed (a sweep's progress and resume lines).
 fn ok(args: &[String]) -> String {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "shaketray {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Relative path -> bytes of every file under `dir`, temporary files included.
-fn everything(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    if dir.exists() {
-        walk(dir, dir, &mut out);
-    }
-    out
+    common::stderr(&common::ok(args))
 }
 
 /// What must not depend on interruptions: the point files, results.csv and sweep.json
