@@ -343,7 +343,11 @@ fn load<const D: usize, const N: usize, const G: usize, const P: usize>(
         .map(|v| core::array::from_fn(|a| v[a]))
         .collect();
     let state = ExplicitState {
-        species: &initial.species,
+        species: &initial
+            .species
+            .iter()
+            .map(|s| s.code())
+            .collect::<Vec<u8>>(),
         positions: &pos,
         velocities: &vel,
         step: initial.step,

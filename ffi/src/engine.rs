@@ -12,7 +12,7 @@ use core::alloc::Layout;
 use shaketray_kernel::tiers::{FLAT_2D, HUGE_1D, HUGE_2D, LINE_1D};
 use shaketray_kernel::{
     AgglutinationMeter, Clock, Counters, Counts, Error, ExplicitState, Params, PhaseTimes,
-    PlacementReport, Settings, Species, Stopwatch, System, Tier,
+    PlacementReport, Settings, Stopwatch, System, Tier,
 };
 
 use crate::message::{fail, Failure, Message};
@@ -265,7 +265,7 @@ pub(crate) enum Init<'a> {
     },
     /// Positions and velocities are flat, particle-major, `D` values per particle.
     Explicit {
-        species: &'a [Species],
+        species: &'a [u8],
         positions: &'a [f64],
         velocities: &'a [f64],
         step: u64,

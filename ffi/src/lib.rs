@@ -48,7 +48,7 @@ pub use status::*;
 use core::ffi::{c_char, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use shaketray_kernel::{Counts, Error, Params, PlacementOptions, Settings, Species, SpeciesParams};
+use shaketray_kernel::{Counts, Error, Params, PlacementOptions, Settings, SpeciesParams};
 
 use engine::{Config, Engine, Head, Init, Reading};
 use message::{fail, panic_failure, record_thread, thread_message, Failure};

@@ -74,16 +74,7 @@ pub(crate) unsafe fn set_explicit(
         ));
     }
     let d = e.head().config.dimension as usize;
-    let codes = input_slice(species, n, "species")?;
-    if let Some(i) = codes.iter().position(|&c| Species::from_code(c).is_none()) {
-        return Err(fail!(
-            InvalidArgument,
-            "species[{i}] = {}: the codes are 0 (L) and 1 (S)",
-            codes[i]
-        ));
-    }
-    // SAFETY: every code is 0 or 1, the discriminants of the #[repr(u8)] enum Species.
-    let species = core::slice::from_raw_parts(codes.as_ptr() as *const Species, n);
+    let species = input_slice(species, n, "species")?;
     let positions = input_slice(positions, n * d, "positions")?;
     let velocities = input_slice(velocities, n * d, "velocities")?;
     Ok(e.set_state(&Init::Explicit {

@@ -109,6 +109,7 @@ pub(crate) fn status_of(e: &Error) -> Status {
         | Error::AreaFractionSum { .. }
         | Error::StepCountOverflow { .. }
         | Error::LengthMismatch { .. }
+        | Error::SpeciesCode { .. }
         | Error::StateNotFinite { .. } => Status::InvalidArgument,
         Error::PlacementFailed { .. } | Error::BlockDoesNotFit { .. } | Error::TooDense { .. } => {
             Status::PlacementFailed

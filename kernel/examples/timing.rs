@@ -212,7 +212,7 @@ fn run(path: &str, steps: u64) {
     sys.init_explicit(
         &params,
         &ExplicitState {
-            species: &species,
+            species: &species.iter().map(|s| s.code()).collect::<Vec<u8>>(),
             positions: &pos,
             velocities: &vel,
             step: 0,

@@ -247,7 +247,7 @@ pub fn lattice_2d(sys: &mut Sys2, n: usize, spin: f64) {
         vel.push([spin * (i as f64 - 3.0), -spin]);
     }
     let state = ExplicitState {
-        species: &species,
+        species: &species.iter().map(|s| s.code()).collect::<Vec<u8>>(),
         positions: &pos,
         velocities: &vel,
         step: 7,
@@ -548,7 +548,7 @@ pub fn params_validate(data: &[u8]) {
     assert_eq!(tiny.init_explicit(&p, &empty), Ok(()));
     step_checked(&mut *tiny, 3);
     let one = ExplicitState::<2> {
-        species: &[Species::Small],
+        species: &[Species::Small.code()],
         positions: &[[0.5 * p.box_size, 0.25 * p.box_size]],
         velocities: &[[1.0, -1.0]],
         step: 0,
@@ -678,7 +678,7 @@ fn explicit_in<const D: usize, const N: usize, const G: usize, const P: usize>(
         vel.pop();
     }
     let state = ExplicitState {
-        species: &species,
+        species: &species.iter().map(|s| s.code()).collect::<Vec<u8>>(),
         positions: &pos,
         velocities: &vel,
         step,

@@ -132,6 +132,8 @@ pub enum Error {
         positions: usize,
         velocities: usize,
     },
+    /// An explicit-state species code is neither 0 (L) nor 1 (S).
+    SpeciesCode { index: usize, code: u8 },
     /// An explicit-state value is NaN or infinite.
     StateNotFinite { field: Field, index: usize },
     /// A step produced a non-finite velocity or force.
@@ -319,6 +321,9 @@ impl fmt::Display for Error {
                 "explicit state has {species} species, {positions} positions and {velocities} velocities; \
                  they must be equal"
             ),
+            Error::SpeciesCode { index, code } => {
+                write!(f, "species[{index}] = {code}: the codes are 0 (L) and 1 (S)")
+            }
             Error::StateNotFinite { field, index } => {
                 write!(f, "explicit state: {} of particle {index} is not finite", field.name())
             }
@@ -542,6 +547,10 @@ mod tests {
                 &["3 species", "2 positions", "3 velocities", "equal"],
             ),
             (
+                Error::SpeciesCode { index: 7, code: 2 },
+                &["species[7] = 2", "0 (L) and 1 (S)"],
+            ),
+            (
                 Error::StateNotFinite {
                     field: Field::Velocity,
                     index: 4
@@ -663,6 +672,7 @@ mod tests {
             Error::PlacementFailed { .. } => "PlacementFailed",
             Error::BlockDoesNotFit { .. } => "BlockDoesNotFit",
             Error::LengthMismatch { .. } => "LengthMismatch",
+            Error::SpeciesCode { .. } => "SpeciesCode",
             Error::StateNotFinite { .. } => "StateNotFinite",
             Error::NonFinite { .. } => "NonFinite",
             Error::DeepOverlap { .. } => "DeepOverlap",
@@ -687,7 +697,7 @@ mod tests {
     }
 
     /// The number of names in [`variant`]: keep it equal to that match's arms.
-    const VARIANTS: usize = 38;
+    const VARIANTS: usize = 39;
 
     #[test]
     fn every_message_names_what_is_wrong_its_value_and_the_allowed_range() {

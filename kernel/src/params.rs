@@ -33,6 +33,11 @@ impl Species {
             _ => None,
         }
     }
+    /// The code stored for this species (0 = L, 1 = S): the inverse of [`Species::from_code`],
+    /// as [`ExplicitState::species`](crate::ExplicitState) and the C ABI take it.
+    pub const fn code(self) -> u8 {
+        self as u8
+    }
     /// Index into per-species arrays.
     pub const fn index(self) -> usize {
         self as usize

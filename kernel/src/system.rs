@@ -28,7 +28,9 @@ pub struct Counters {
 /// A state given by the caller: from a file, another program or another engine.
 #[derive(Clone, Copy, Debug)]
 pub struct ExplicitState<'a, const D: usize> {
-    pub species: &'a [Species],
+    /// Species codes, as the C ABI and the snapshot store them: 0 = L, 1 = S
+    /// ([`Species::code`]); any other value is refused with [`Error::SpeciesCode`].
+    pub species: &'a [u8],
     /// Positions, cm; any finite value (wrapped into [0, W)).
     pub positions: &'a [[f64; D]],
     /// Velocities, cm/s.
@@ -279,7 +281,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             });
         }
         self.admit(params, n)?;
-        for (i, (x, v)) in state.positions.iter().zip(state.velocities).enumerate() {
+        for (i, ((&code, x), v)) in state
+            .species
+            .iter()
+            .zip(state.positions)
+            .zip(state.velocities)
+            .enumerate()
+        {
+            if Species::from_code(code).is_none() {
+                return Err(Error::SpeciesCode { index: i, code });
+            }
             if x.iter().any(|c| !c.is_finite()) {
                 return Err(Error::StateNotFinite {
                     field: Field::Position,
@@ -300,7 +311,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 self.pos[i][a] = self.torus.coordinate(state.positions[i][a]);
                 self.vel[i][a] = flush_tiny(state.velocities[i][a]);
             }
-            self.species[i] = state.species[i] as u8;
+            self.species[i] = state.species[i];
         }
         self.step = state.step;
         self.start()
@@ -635,7 +646,7 @@ mod tests {
             params.box_size = w;
             let mut sys = System::<2, 64, 64, 384>::new();
             let state = crate::ExplicitState {
-                species: &[crate::Species::Small],
+                species: &[crate::Species::Small.code()],
                 positions: &[[0.5 * w, 0.5 * w]],
                 velocities: &[[0.0, 0.0]],
                 step: 0,

@@ -47,7 +47,7 @@ fn measured_restitution(a: Species, b: Species, dt: f64) -> f64 {
     let v0 = 10.0; // cm/s, relative approach speed
     let gap = 0.05;
     let state = ExplicitState {
-        species: &[a, b],
+        species: &[a.code(), b.code()],
         positions: &[[5.0], [5.0 + 0.5 * (da + db) + gap]],
         velocities: &[[v0 * 0.5], [-v0 * 0.5]],
         step: 0,

@@ -134,7 +134,7 @@ fn explicit_state_is_checked() {
     let p = Params::paper_2d();
     let mut sys = Small2D::new_boxed();
     let mismatch = ExplicitState {
-        species: &[Species::Large],
+        species: &[Species::Large.code()],
         positions: &[],
         velocities: &[],
         step: 0,
@@ -144,7 +144,7 @@ fn explicit_state_is_checked() {
         Err(Error::LengthMismatch { .. })
     ));
     let nan = ExplicitState {
-        species: &[Species::Large],
+        species: &[Species::Large.code()],
         positions: &[[f64::NAN, 0.0]],
         velocities: &[[0.0; 2]],
         step: 0,
@@ -156,7 +156,7 @@ fn explicit_state_is_checked() {
     // Two L particles 0.05 cm apart overlap by 0.95 of their contact distance, past the
     // default limit of 0.9.
     let deep = ExplicitState {
-        species: &[Species::Large, Species::Large],
+        species: &[Species::Large.code(), Species::Large.code()],
         positions: &[[1.0, 1.0], [1.05, 1.0]],
         velocities: &[[0.0; 2]; 2],
         step: 0,
@@ -183,7 +183,7 @@ fn explicit_state_is_checked() {
         .unwrap();
     // Positions outside the box are wrapped, not refused.
     let outside = ExplicitState {
-        species: &[Species::Small],
+        species: &[Species::Small.code()],
         positions: &[[-1.0, 81.0]],
         velocities: &[[0.0; 2]],
         step: 7,
@@ -205,7 +205,7 @@ fn a_blow_up_is_reported_and_the_system_stops() {
     let p = Params::paper_2d();
     let mut sys = Small2D::new_boxed();
     let pair = ExplicitState {
-        species: &[Species::Small, Species::Small],
+        species: &[Species::Small.code(), Species::Small.code()],
         positions: &[[5.0, 5.0], [6.0, 5.0]],
         velocities: &[[450.0, 0.0], [-450.0, 0.0]],
         step: 0,
@@ -227,7 +227,7 @@ fn a_blow_up_is_reported_and_the_system_stops() {
     let mut line = Line::new_boxed();
     let p = Params::paper_1d();
     let fast = ExplicitState {
-        species: &[Species::Small, Species::Small],
+        species: &[Species::Small.code(), Species::Small.code()],
         positions: &[[5.0], [6.0]],
         velocities: &[[2e4], [-2e4]],
         step: 0,
@@ -382,7 +382,7 @@ fn a_step_past_the_largest_step_count_is_refused() {
     let p = Params::paper_2d();
     let mut sys = Small2D::new_boxed();
     let one = ExplicitState {
-        species: &[Species::Small],
+        species: &[Species::Small.code()],
         positions: &[[1.0, 1.0]],
         velocities: &[[1.0, 0.0]],
         step: u64::MAX - 2,
@@ -428,7 +428,11 @@ fn x_ave_needs_the_large_particles_in_line_order() {
     assert!((spacing - (x[5] - x[0]) / 5.0).abs() < 1e-12, "{spacing}");
     // An explicit state out of line order (by index: 1, 9, 5) has no L spacing.
     let out_of_order = ExplicitState {
-        species: &[Species::Large, Species::Large, Species::Large],
+        species: &[
+            Species::Large.code(),
+            Species::Large.code(),
+            Species::Large.code(),
+        ],
         positions: &[[1.0], [9.0], [5.0]],
         velocities: &[[0.0]; 3],
         step: 0,
@@ -513,7 +517,7 @@ fn refused_inits_leave_the_state_as_it_was() {
             "lengths differ",
             Box::new(move |s| {
                 let state = ExplicitState {
-                    species: &[Species::Large, Species::Small],
+                    species: &[Species::Large.code(), Species::Small.code()],
                     positions: &[[1.0, 1.0]],
                     velocities: &[[0.0; 2]; 2],
                     step: 0,
@@ -525,7 +529,7 @@ fn refused_inits_leave_the_state_as_it_was() {
             "infinite velocity",
             Box::new(move |s| {
                 let state = ExplicitState {
-                    species: &[Species::Large, Species::Small],
+                    species: &[Species::Large.code(), Species::Small.code()],
                     positions: &[[1.0, 1.0], [5.0, 5.0]],
                     velocities: &[[0.0, 0.0], [0.0, f64::INFINITY]],
                     step: 0,
@@ -571,4 +575,44 @@ fn refused_inits_leave_the_state_as_it_was() {
     assert!(matches!(err, Error::BlockDoesNotFit { .. }), "{err}");
     assert_eq!(observed(&*line), before);
     line.step(1).unwrap();
+}
+
+#[test]
+fn a_bad_species_code_is_refused_and_changes_nothing() {
+    let p = Params::paper_2d();
+    let mut sys = Small2D::new_boxed();
+    let good = ExplicitState {
+        species: &[Species::Large.code(), Species::Small.code()],
+        positions: &[[1.0, 1.0], [5.0, 5.0]],
+        velocities: &[[0.5, 0.0], [0.0, -0.5]],
+        step: 3,
+    };
+    sys.init_explicit(&p, &good).unwrap();
+    let before = sys.state_hash();
+    // A code past 1 at index 1, with a valid rest of the state.
+    for code in [2u8, 255] {
+        let bad = ExplicitState {
+            species: &[Species::Small.code(), code],
+            positions: &[[2.0, 2.0], [7.0, 7.0]],
+            velocities: &[[0.0; 2]; 2],
+            step: 0,
+        };
+        let err = sys.init_explicit(&p, &bad).unwrap_err();
+        assert_eq!(err, Error::SpeciesCode { index: 1, code });
+        assert!(err.to_string().contains(&format!("species[1] = {code}")));
+        assert_eq!(
+            sys.state_hash(),
+            before,
+            "a refused state changed the system"
+        );
+        assert_eq!(sys.step_count(), 3);
+    }
+    assert_eq!(
+        Species::from_code(Species::Large.code()),
+        Some(Species::Large)
+    );
+    assert_eq!(
+        Species::from_code(Species::Small.code()),
+        Some(Species::Small)
+    );
 }

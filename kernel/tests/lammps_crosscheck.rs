@@ -165,7 +165,7 @@ fn kernel_matches_lammps() {
     let pos: Vec<[f64; 2]> = initial.iter().map(|r| r.pos).collect();
     let vel: Vec<[f64; 2]> = initial.iter().map(|r| r.vel).collect();
     let state = ExplicitState {
-        species: &species,
+        species: &species.iter().map(|s| s.code()).collect::<Vec<u8>>(),
         positions: &pos,
         velocities: &vel,
         step: 0,

@@ -89,7 +89,7 @@ fn striped(along_x: bool) -> f64 {
     sys.init_explicit(
         &params,
         &ExplicitState {
-            species: &species,
+            species: &species.iter().map(|s| s.code()).collect::<Vec<u8>>(),
             positions: &positions,
             velocities: &velocities,
             step: 0,

@@ -33,7 +33,7 @@ fn small_system(
     out.init_explicit(
         params,
         &ExplicitState {
-            species: &species,
+            species: &species.iter().map(|s| s.code()).collect::<Vec<u8>>(),
             positions: &positions,
             velocities: &velocities,
             step: 0,
@@ -156,7 +156,7 @@ fn converging_ring<const P: usize>(k: usize, r: f64, v: f64) -> (Box<System<2, 1
         vel.push([-v * a.cos(), -v * a.sin()]);
     }
     let state = ExplicitState {
-        species: &species,
+        species: &species.iter().map(|s| s.code()).collect::<Vec<u8>>(),
         positions: &x,
         velocities: &vel,
         step: 0,

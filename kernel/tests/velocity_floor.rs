@@ -55,7 +55,7 @@ fn load(velocities: &[[f64; 2]; 12]) -> Box<Small2D> {
     sys.init_explicit(
         &params,
         &ExplicitState {
-            species: &species,
+            species: &species.iter().map(|s| s.code()).collect::<Vec<u8>>(),
             positions: &positions,
             velocities,
             step: 0,
@@ -141,7 +141,7 @@ fn a_free_particle_comes_to_rest_exactly_instead_of_decaying_into_subnormals() {
     sys.init_explicit(
         &params,
         &ExplicitState {
-            species: &[Species::Small],
+            species: &[Species::Small.code()],
             positions: &[[20.0, 20.0]],
             velocities: &[[0.0, 1.0]],
             step: 0,
