@@ -6,7 +6,8 @@
 use std::time::Instant;
 
 use shaketray_kernel::{
-    AgglutinationMeter, Clock, Counters, Counts, ExplicitState, Params, PlacementReport, System,
+    order_parameter_scratch, AgglutinationMeter, Clock, Counters, Counts, Error, ExplicitState,
+    Params, PlacementReport, System,
 };
 
 use crate::events::{Initial, Particle, Plan, Sample, Saved, Timing};
@@ -88,6 +89,8 @@ pub trait Model: Sized {
 pub struct TrayRun<const N: usize, const G: usize, const P: usize> {
     sys: Box<System<2, N, G, P>>,
     cells: usize,
+    /// Phi's working storage for M = `cells`.
+    scratch: Vec<u32>,
 }
 
 impl<const N: usize, const G: usize, const P: usize> Model for TrayRun<N, G, P> {
@@ -118,7 +121,16 @@ impl<const N: usize, const G: usize, const P: usize> Model for TrayRun<N, G, P> 
             }
         };
         let cells = run.setup.cells;
-        Ok((TrayRun { sys, cells }, start))
+        // Phi's grid is bounded by the tier's cell capacity (2 M^2 <= G), as it always was.
+        let scratch = vec![0; order_parameter_scratch(cells).min(G)];
+        Ok((
+            TrayRun {
+                sys,
+                cells,
+                scratch,
+            },
+            start,
+        ))
     }
 
     fn step_count(&self) -> u64 {
@@ -139,9 +151,16 @@ impl<const N: usize, const G: usize, const P: usize> Model for TrayRun<N, G, P> 
             return Ok(None);
         }
         let started = Instant::now();
+        let needed = self.cells.saturating_mul(self.cells).saturating_mul(2);
+        if needed > G {
+            return Err(Failure::Kernel(Error::GridCapacityExceeded {
+                requested: needed,
+                capacity: G,
+            }));
+        }
         let phi = self
             .sys
-            .order_parameter(self.cells)
+            .order_parameter(self.cells, &mut self.scratch)
             .map_err(Failure::Kernel)?;
         timing.phi_s += since(started);
         lp.add_phi(n, phi);

@@ -27,7 +27,10 @@ fn main() -> Result<(), shaketray_kernel::Error> {
         sys.len(),
         sys.time()
     );
-    println!("phi_m40 = {:?}", sys.order_parameter(40)?);
+    println!(
+        "phi_m40 = {:?}",
+        sys.order_parameter(40, &mut [0; shaketray_kernel::order_parameter_scratch(40)])?
+    );
     println!("hash = {:#018x}", sys.state_hash());
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! What a `shaketray_system *` points at: a [`Head`] followed by a kernel `System` of one
 //! of a few fixed capacity tiers (and, in 1D, the handle's agglutination meter).
 //!
-//! A handle is one `#[repr(C)]` value `Handle<D, N, G, P, M>` whose first field is the
+//! A handle is one `#[repr(C)]` value `Handle<D, N, G, P, M, S>` whose first field is the
 //! `Head`, so the opaque pointer is the address of the head and the head's `tier` says
 //! which concrete type the whole value is. The kernel `System` is valid when zeroed, so a
 //! handle is made by zeroing its memory (`alloc_zeroed` or the caller's memory) and
@@ -84,18 +84,42 @@ pub(crate) fn now() -> f64 {
 
 /// A handle of one concrete tier.
 #[repr(C)]
-pub(crate) struct Handle<const D: usize, const N: usize, const G: usize, const P: usize, M> {
+pub(crate) struct Handle<
+    const D: usize,
+    const N: usize,
+    const G: usize,
+    const P: usize,
+    M,
+    const S: usize,
+> {
     head: Head,
     meter: M,
+    /// The order parameter's scratch (2D: one word per cell of capacity, so M^2 <= G / 2
+    /// as before; 1D: none). Its contents do not matter between calls.
+    phi_scratch: [u32; S],
     sys: System<D, N, G, P>,
 }
 
 // The kernel's capacity tiers (`shaketray_kernel::tiers`, which the CLI uses too), each
 // with the handle's head and, in 1D, its meter.
-type Flat2 = Handle<2, { FLAT_2D.particles }, { FLAT_2D.cells }, { FLAT_2D.pairs }, NoMeter>;
-type Huge2 = Handle<2, { HUGE_2D.particles }, { HUGE_2D.cells }, { HUGE_2D.pairs }, NoMeter>;
-type Line1 = Handle<1, { LINE_1D.particles }, { LINE_1D.cells }, { LINE_1D.pairs }, LineMeter>;
-type Huge1 = Handle<1, { HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs }, LineMeter>;
+type Flat2 = Handle<
+    2,
+    { FLAT_2D.particles },
+    { FLAT_2D.cells },
+    { FLAT_2D.pairs },
+    NoMeter,
+    { FLAT_2D.cells },
+>;
+type Huge2 = Handle<
+    2,
+    { HUGE_2D.particles },
+    { HUGE_2D.cells },
+    { HUGE_2D.pairs },
+    NoMeter,
+    { HUGE_2D.cells },
+>;
+type Line1 = Handle<1, { LINE_1D.particles }, { LINE_1D.cells }, { LINE_1D.pairs }, LineMeter, 0>;
+type Huge1 = Handle<1, { HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs }, LineMeter, 0>;
 
 pub(crate) use shaketray_kernel::tiers::MAX_PARTICLES;
 
@@ -325,8 +349,14 @@ pub(crate) trait Engine {
     fn restore_meter(&mut self, buf: &[u8]) -> Result<(), Failure>;
 }
 
-impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>>
-    Handle<D, N, G, P, M>
+impl<
+        const D: usize,
+        const N: usize,
+        const G: usize,
+        const P: usize,
+        M: Meter<D>,
+        const S: usize,
+    > Handle<D, N, G, P, M, S>
 {
     unsafe fn place_meter(mem: *mut u8) {
         let h = mem as *mut Self;
@@ -342,8 +372,14 @@ fn as_points<const D: usize>(flat: &[f64]) -> &[[f64; D]] {
     unsafe { core::slice::from_raw_parts(flat.as_ptr() as *const [f64; D], flat.len() / D) }
 }
 
-impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>>
-    Handle<D, N, G, P, M>
+impl<
+        const D: usize,
+        const N: usize,
+        const G: usize,
+        const P: usize,
+        M: Meter<D>,
+        const S: usize,
+    > Handle<D, N, G, P, M, S>
 {
     /// Set the state as `Init` says, with the handle's settings, and start the meter.
     fn build_state(&mut self, init: &Init<'_>) -> Result<(), Error> {
@@ -410,14 +446,22 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
     /// The steps (with the 1D meter, the kernel's 1D driver), timed by phase into the
     /// profile.
     fn step_timed(&mut self, steps: u64) -> Result<(), Error> {
-        let Handle { head, meter, sys } = self;
+        let Handle {
+            head, meter, sys, ..
+        } = self;
         let mut clock = Stopwatch::start(now, &mut head.profile.phases);
         meter.step(sys, steps, &mut clock)
     }
 }
 
-impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>> Engine
-    for Handle<D, N, G, P, M>
+impl<
+        const D: usize,
+        const N: usize,
+        const G: usize,
+        const P: usize,
+        M: Meter<D>,
+        const S: usize,
+    > Engine for Handle<D, N, G, P, M, S>
 {
     fn head(&self) -> &Head {
         &self.head
@@ -490,7 +534,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
     }
     fn order_parameter(&mut self, m: usize) -> Result<f64, Error> {
         let started = now();
-        let result = self.sys.order_parameter(m);
+        // M beyond the scratch is the cell capacity's limit, as the C ABI documents it.
+        let cells = m.saturating_mul(m).saturating_mul(2);
+        let result = if D == 2 && m > 0 && cells > S {
+            Err(Error::GridCapacityExceeded {
+                requested: cells,
+                capacity: S,
+            })
+        } else {
+            self.sys.order_parameter(m, &mut self.phi_scratch)
+        };
         let profile = &mut self.head.profile;
         profile.order_parameter_calls += 1;
         profile.order_parameter += now() - started;
@@ -531,8 +584,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>
     }
 }
 
-impl<const D: usize, const N: usize, const G: usize, const P: usize, M: Meter<D>>
-    Handle<D, N, G, P, M>
+impl<
+        const D: usize,
+        const N: usize,
+        const G: usize,
+        const P: usize,
+        M: Meter<D>,
+        const S: usize,
+    > Handle<D, N, G, P, M, S>
 {
     /// Restore the snapshot in `buf` and start the meter on it.
     fn restore_state(&mut self, buf: &[u8]) -> Result<(), Error> {

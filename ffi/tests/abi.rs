@@ -212,7 +212,13 @@ fn default_case_after_1000_steps_matches_the_golden_hash() {
         unsafe { shaketray_order_parameter(sys.0, 40, &mut phi) },
         St::Ok
     );
-    assert_eq!(phi.to_bits(), kernel.order_parameter(40).unwrap().to_bits());
+    assert_eq!(
+        phi.to_bits(),
+        kernel
+            .order_parameter(40, &mut [0; shaketray_kernel::order_parameter_scratch(40)])
+            .unwrap()
+            .to_bits()
+    );
     let pos = sys.positions();
     let vel = sys.velocities();
     for i in [0, 1, 610, 611, 2647] {

@@ -106,11 +106,12 @@ fn step_1d(c: &mut Criterion) {
 fn order_parameter(c: &mut Criterion) {
     const M: usize = 40;
     const CELLS: usize = M * M;
-    let mut sys = warmed(0.30, 0.25);
+    let sys = warmed(0.30, 0.25);
     let mut group = c.benchmark_group("order_parameter");
     group.throughput(Throughput::Elements(sys.len() as u64));
     group.bench_function("m40_0.30_0.25", |b| {
-        b.iter(|| sys.order_parameter(M).unwrap())
+        let mut scratch = vec![0; shaketray_kernel::order_parameter_scratch(M)];
+        b.iter(|| sys.order_parameter(M, &mut scratch).unwrap())
     });
     // A floor under Phi: the cell of every particle from its fixed-point coordinates, as
     // Phi finds it (exact: one 64 x 64 -> 128-bit product per axis), and nothing else:

@@ -34,7 +34,9 @@ fn main() {
     sys.step(1_000).unwrap();
     println!("paper_2d.steps_1000.hash = {:#018x}", sys.state_hash());
     sys.step(9_000).unwrap();
-    let phi = sys.order_parameter(40).unwrap();
+    let phi = sys
+        .order_parameter(40, &mut [0; shaketray_kernel::order_parameter_scratch(40)])
+        .unwrap();
     println!("paper_2d.steps_10000.hash = {:#018x}", sys.state_hash());
     println!("paper_2d.steps_10000.phi_m40 = {phi:e}");
     println!(

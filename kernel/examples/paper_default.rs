@@ -30,13 +30,23 @@ fn main() {
     let total_reports = 40;
     let start = Instant::now();
     println!("t_s,phi");
-    println!("{:.1},{:.6}", sys.time(), sys.order_parameter(40).unwrap());
+    println!(
+        "{:.1},{:.6}",
+        sys.time(),
+        sys.order_parameter(40, &mut [0; shaketray_kernel::order_parameter_scratch(40)])
+            .unwrap()
+    );
     for k in 1..=total_reports {
         if let Err(e) = sys.step(steps_per_report) {
             eprintln!("error: {e}");
             std::process::exit(1);
         }
-        println!("{:.1},{:.6}", sys.time(), sys.order_parameter(40).unwrap());
+        println!(
+            "{:.1},{:.6}",
+            sys.time(),
+            sys.order_parameter(40, &mut [0; shaketray_kernel::order_parameter_scratch(40)])
+                .unwrap()
+        );
         let elapsed = start.elapsed().as_secs_f64();
         let left = elapsed / k as f64 * (total_reports - k) as f64;
         eprintln!(

@@ -22,7 +22,8 @@
 //! let mut sys = Box::new(System::<2, 1024, 4096, 6144>::new());
 //! sys.init_random(&params, counts, 1, &PlacementOptions::default()).unwrap();
 //! sys.step(100).unwrap();
-//! let phi = sys.order_parameter(40).unwrap();
+//! let mut scratch = [0u32; shaketray_kernel::order_parameter_scratch(40)];
+//! let phi = sys.order_parameter(40, &mut scratch).unwrap();
 //! assert!((-1.0..=1.0).contains(&phi));
 //! ```
 #![no_std]
@@ -60,7 +61,7 @@ pub mod tray;
 pub use clock::{Clock, NoClock, Phase, PhaseTimes, Stopwatch};
 pub use error::{Error, Field, SnapshotError};
 pub use meter::AgglutinationMeter;
-pub use observables::order_parameter_of_field;
+pub use observables::{order_parameter_of_field, order_parameter_scratch};
 pub use params::{Counts, Params, Species, SpeciesParams};
 pub use placement::{PlacementOptions, PlacementReport};
 pub use settings::Settings;

@@ -200,12 +200,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Neighbours<
         &self.reference
     }
 
-    /// The cell grid's storage, lent as scratch (the order parameter's counts); the list
-    /// does not need it between builds.
-    pub(crate) fn cell_scratch(&mut self) -> &mut [u32; G] {
-        &mut self.cell_head
-    }
-
     /// List builds so far, and of those the ones that fell back to skin 0.
     pub(crate) fn builds(&self) -> u64 {
         self.builds

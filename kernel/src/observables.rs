@@ -17,15 +17,30 @@ pub use crate::meter::AgglutinationMeter;
 /// Phi = sum_j (sum_i s_ij)^2 / (M^2 sum_i s_ij^2) - sum_i (sum_j s_ij)^2 / (M^2 sum_j s_ij^2).
 /// A row or column whose sum of squares is zero contributes 0.
 ///
-/// # Panics
-/// If `sigma` holds fewer than M^2 cells.
-pub fn order_parameter_of_field(sigma: &[f64], m: usize) -> f64 {
-    assert!(
-        sigma.len() >= m * m,
-        "the field needs M^2 = {} cells",
-        m * m
-    );
-    eq7(&sigma[..m * m], m, 1, |w| w[0])
+/// Refused: M = 0 ([`Error::NotPositive`] of the cell count), and a field of fewer than
+/// M^2 cells ([`Error::BufferTooSmall`]).
+pub fn order_parameter_of_field(sigma: &[f64], m: usize) -> Result<f64, Error> {
+    if m == 0 {
+        return Err(Error::NotPositive {
+            field: Field::Cells,
+            value: 0.0,
+        });
+    }
+    let cells = m.saturating_mul(m);
+    if sigma.len() < cells {
+        return Err(Error::BufferTooSmall {
+            needed: cells,
+            have: sigma.len(),
+        });
+    }
+    Ok(eq7(&sigma[..cells], m, 1, |w| w[0]))
+}
+
+/// The scratch, in u32 words, that [`System::order_parameter`] needs on an M x M grid:
+/// at least `2 M^2`; from `4 M^2` on (this value) it bins four particles at a time.
+/// Both give the same bits.
+pub const fn order_parameter_scratch(m: usize) -> usize {
+    4 * m * m
 }
 
 /// sigma of one cell stored as two u32 words (low, high) of its f64 bits.
@@ -118,9 +133,14 @@ fn eq7<T>(field: &[T], m: usize, per: usize, sigma: impl Fn(&[T]) -> f64) -> f64
 
 impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N, G, P> {
     /// Order parameter Phi (Eq. 7) on an M x M grid (M = 40 in the paper), 2D only.
-    /// Particles are binned exactly from their fixed-point coordinates. Needs 2 M^2 <= G
-    /// (it borrows the cell grid's scratch storage, which holds nothing between steps).
-    pub fn order_parameter(&mut self, m: usize) -> Result<f64, Error> {
+    /// Particles are binned exactly from their fixed-point coordinates, into the caller's
+    /// `scratch` of at least `2 M^2` words ([`order_parameter_scratch`] gives the size that
+    /// bins fastest; its contents on entry do not matter and are overwritten). It only
+    /// reads the system.
+    ///
+    /// Refused: a 1D system ([`Error::WrongDimension`]), M = 0 ([`Error::NotPositive`] of the
+    /// cell count) and a scratch under `2 M^2` words ([`Error::BufferTooSmall`]).
+    pub fn order_parameter(&self, m: usize, scratch: &mut [u32]) -> Result<f64, Error> {
         if D != 2 {
             return Err(Error::WrongDimension { needs: 2, have: D });
         }
@@ -131,10 +151,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             });
         }
         let cells = m.saturating_mul(m);
-        if cells > G / 2 {
-            return Err(Error::GridCapacityExceeded {
-                requested: cells.saturating_mul(2),
-                capacity: G,
+        let needed = cells.saturating_mul(2);
+        if scratch.len() < needed {
+            return Err(Error::BufferTooSmall {
+                needed,
+                have: scratch.len(),
             });
         }
         let d_l = self.params.species[LARGE].diameter;
@@ -142,8 +163,8 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         let (area_l, area_s) = (d_l * d_l, d_s * d_s);
         let n = self.len;
         let (pos, species) = (&self.pos[..n], &self.species[..n]);
-        let words = &mut self.nbr.cell_scratch()[..];
-        if n < 1 << 16 && 4 * cells <= G {
+        let words = scratch;
+        if n < 1 << 16 && cells.saturating_mul(4) <= words.len() {
             // Counts of both species packed in one word per cell (L in the low half, S in
             // the high half: no cell can hold 2^16), in four copies filled by turns, so
             // that consecutive particles in one cell do not wait on each other's add.

@@ -30,7 +30,9 @@ fn paper_default_case_after_10000_steps() {
         hex("paper_2d.steps_10000.hash"),
         "hash after 10000 steps"
     );
-    let phi = sys.order_parameter(40).unwrap();
+    let phi = sys
+        .order_parameter(40, &mut [0; shaketray_kernel::order_parameter_scratch(40)])
+        .unwrap();
     assert_eq!(
         phi.to_bits(),
         hex("paper_2d.steps_10000.phi_m40_bits"),

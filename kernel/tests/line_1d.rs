@@ -103,7 +103,7 @@ fn observables_refuse_the_wrong_dimension() {
     line.init_block(&Params::paper_1d(), Counts { large: 1, small: 3 })
         .unwrap();
     assert!(matches!(
-        line.order_parameter(40),
+        line.order_parameter(40, &mut [0; 6400]),
         Err(Error::WrongDimension { needs: 2, have: 1 })
     ));
     assert!(matches!(

@@ -3,7 +3,8 @@
 mod common;
 use common::Paper2D;
 use shaketray_kernel::{
-    order_parameter_of_field, rng::SplitMix64, ExplicitState, Params, Species, Torus,
+    order_parameter_of_field, order_parameter_scratch, rng::SplitMix64, Error, ExplicitState,
+    Field, Params, Species, System, Torus,
 };
 
 /// Eq. 7 written out as the paper prints it: sums over j, k, i with periodic indices.
@@ -53,7 +54,7 @@ fn matches_the_triple_sum_on_random_fields() {
                     }
                 })
                 .collect();
-            let fast = order_parameter_of_field(&sigma, m);
+            let fast = order_parameter_of_field(&sigma, m).unwrap();
             let plain = phi_triple_sum(&sigma, m);
             assert!((fast - plain).abs() < 1e-12, "M = {m}: {fast} vs {plain}");
             assert!((-1.0..=1.0).contains(&fast));
@@ -96,7 +97,13 @@ fn striped(along_x: bool) -> f64 {
         },
     )
     .unwrap();
-    sys.order_parameter(m).unwrap()
+    phi(&sys, m)
+}
+
+/// Phi of `sys` on M x M cells, with the scratch size that bins fastest.
+fn phi<const N: usize, const G: usize, const P: usize>(sys: &System<2, N, G, P>, m: usize) -> f64 {
+    let mut scratch = vec![0; order_parameter_scratch(m)];
+    sys.order_parameter(m, &mut scratch).unwrap()
 }
 
 #[test]
@@ -109,9 +116,9 @@ fn ideal_stripes_give_plus_and_minus_one() {
 #[test]
 fn binned_phi_equals_the_field_phi() {
     // The system's binning from fixed-point coordinates against binning real positions.
-    let mut sys = common::paper_default(3);
+    let sys = common::paper_default(3);
     let m = 40;
-    let phi = sys.order_parameter(m).unwrap();
+    let phi = phi(&sys, m);
     let mut sigma = vec![0.0; m * m];
     for i in 0..sys.len() {
         let [x, y] = sys.position(i);
@@ -130,8 +137,9 @@ fn binned_phi_equals_the_field_phi() {
 
 #[test]
 fn binned_phi_has_the_bits_of_the_field_phi_on_both_counting_paths() {
-    // M = 40 counts in packed, interleaved words (4 M^2 <= G); M = 60 counts one word per
-    // species and cell. Both must give the bits of Eq. 7 on the exactly binned field.
+    // A scratch of 4 M^2 words counts in packed, interleaved words; one of 2 M^2 counts one
+    // word per species and cell. Both must give the bits of Eq. 7 on the exactly binned
+    // field, whatever the scratch held before.
     let mut sys = common::paper_default(2);
     sys.step(300).unwrap();
     let (dl, ds) = (1.0f64, 0.5f64);
@@ -145,23 +153,42 @@ fn binned_phi_has_the_bits_of_the_field_phi_on_both_counting_paths() {
             .iter()
             .map(|[l, s]| *l as f64 * (dl * dl) - *s as f64 * (ds * ds))
             .collect();
-        let phi = sys.order_parameter(m).unwrap();
-        assert_eq!(
-            phi.to_bits(),
-            order_parameter_of_field(&sigma, m).to_bits(),
-            "M = {m}: {phi:e}"
-        );
+        let field = order_parameter_of_field(&sigma, m).unwrap().to_bits();
+        for words in [order_parameter_scratch(m), 2 * m * m, 3 * m * m + 1] {
+            let mut scratch = vec![0xdead_beef; words];
+            let phi = sys.order_parameter(m, &mut scratch).unwrap();
+            assert_eq!(phi.to_bits(), field, "M = {m}, {words} words: {phi:e}");
+        }
     }
 }
 
 #[test]
-fn grid_capacity_and_dimension_are_checked() {
-    let mut sys = common::paper_default(1);
-    assert!(sys.order_parameter(0).is_err());
-    // 2 M^2 cells must fit in G = 8192: M = 64 fits, M = 65 does not.
-    assert!(sys.order_parameter(64).is_ok());
+fn scratch_size_cell_count_and_dimension_are_checked() {
+    let sys = common::paper_default(1);
+    let mut scratch = vec![0; order_parameter_scratch(65)];
     assert!(matches!(
-        sys.order_parameter(65),
-        Err(shaketray_kernel::Error::GridCapacityExceeded { .. })
+        sys.order_parameter(0, &mut scratch),
+        Err(Error::NotPositive {
+            field: Field::Cells,
+            ..
+        })
     ));
+    // At least 2 M^2 words: 8450 for M = 65 (more than the grid's G = 8192, which no
+    // longer limits M).
+    assert_eq!(
+        sys.order_parameter(65, &mut scratch[..8449]),
+        Err(Error::BufferTooSmall {
+            needed: 8450,
+            have: 8449
+        })
+    );
+    assert!(sys.order_parameter(65, &mut scratch[..8450]).is_ok());
+    assert_eq!(
+        order_parameter_of_field(&[0.0; 24], 5),
+        Err(Error::BufferTooSmall {
+            needed: 25,
+            have: 24
+        })
+    );
+    assert!(order_parameter_of_field(&[], 0).is_err());
 }

@@ -130,8 +130,8 @@ fn read_everything<const D: usize, const N: usize, const G: usize, const P: usiz
         sys.snapshot_size(),
     );
     let _ = (
-        sys.order_parameter(8),
-        sys.order_parameter(1),
+        sys.order_parameter(8, &mut [0; 256]),
+        sys.order_parameter(1, &mut [0; 4]),
         sys.large_spacing(),
     );
     let mut buf = vec![0; sys.snapshot_size()];

@@ -27,7 +27,9 @@ fn settled_fixture_is_the_default_case_at_130_s_without_subnormals() {
     assert_eq!(subnormal(&sys), 0);
     // Settled: parallel stripes (Phi well above 0), so most particles are free of
     // contacts along y, where the subnormals used to come from.
-    let phi = sys.order_parameter(40).unwrap();
+    let phi = sys
+        .order_parameter(40, &mut [0; shaketray_kernel::order_parameter_scratch(40)])
+        .unwrap();
     assert!(phi > 0.3, "Phi = {phi}");
     sys.step(1_000).unwrap();
     assert_eq!(subnormal(&sys), 0);
