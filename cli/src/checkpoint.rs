@@ -204,8 +204,10 @@ pub fn encode(c: &Checkpoint, dt: f64) -> Vec<u8> {
         w.put_u64(section.len() as u64);
         w.put(section);
     }
-    w.seal();
-    debug_assert_eq!(w.position(), size);
+    let written = w
+        .seal()
+        .expect("the checkpoint's size is the sum of its parts");
+    debug_assert_eq!(written, size);
     out
 }
 

@@ -331,16 +331,14 @@ pub fn particles_of<const D: usize, const N: usize, const G: usize, const P: usi
     sys: &System<D, N, G, P>,
 ) -> Vec<Particle> {
     (0..sys.len())
-        .map(|i| {
-            let p = sys.position(i);
-            let v = sys.velocity(i);
-            let species = sys.species(i);
-            Particle {
+        .filter_map(|i| {
+            let (p, v, species) = (sys.position(i)?, sys.velocity(i)?, sys.species(i)?);
+            Some(Particle {
                 species,
                 diameter: sys.params().species[species.index()].diameter,
                 pos: [p[0], if D == 2 { p[D - 1] } else { 0.0 }],
                 vel: [v[0], if D == 2 { v[D - 1] } else { 0.0 }],
-            }
+            })
         })
         .collect()
 }

@@ -513,8 +513,10 @@ impl<
     }
 
     unsafe fn write_positions(&self, out: *mut f64) {
-        for i in 0..self.sys.len() {
-            let x = self.sys.position(i);
+        for (i, x) in (0..self.sys.len())
+            .map_while(|i| self.sys.position(i))
+            .enumerate()
+        {
             for (a, &v) in x.iter().enumerate() {
                 out.add(i * D + a).write(v);
             }

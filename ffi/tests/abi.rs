@@ -222,7 +222,7 @@ fn default_case_after_1000_steps_matches_the_golden_hash() {
     let pos = sys.positions();
     let vel = sys.velocities();
     for i in [0, 1, 610, 611, 2647] {
-        assert_eq!(pos[2 * i..2 * i + 2], kernel.position(i));
+        assert_eq!(pos[2 * i..2 * i + 2], kernel.position(i).unwrap());
         assert_eq!(vel[2 * i..2 * i + 2], kernel.velocities()[i]);
     }
     assert_eq!(sys.species(), kernel.species_codes());

@@ -152,8 +152,8 @@ fn write_data(sys: &Big, path: &str, header: &str) {
     .unwrap();
     writeln!(out, "Atoms # sphere\n").unwrap();
     for i in 0..sys.len() {
-        let s = sys.species(i);
-        let [x, y] = sys.position(i);
+        let s = sys.species(i).unwrap();
+        let [x, y] = sys.position(i).unwrap();
         writeln!(
             out,
             "{} {} {} 1 {x} {y} 0",
@@ -165,7 +165,7 @@ fn write_data(sys: &Big, path: &str, header: &str) {
     }
     writeln!(out, "\nVelocities\n").unwrap();
     for i in 0..sys.len() {
-        let [vx, vy] = sys.velocity(i);
+        let [vx, vy] = sys.velocity(i).unwrap();
         // With an exponent: a tiny velocity in plain notation is hundreds of digits long,
         // which LAMMPS's read_data does not survive (it crashes on 5e-324 written out).
         writeln!(out, "{} {vx:e} {vy:e} 0 0 0 0", i + 1).unwrap();

@@ -73,14 +73,14 @@ pub fn check_ready_state<const D: usize, const N: usize, const G: usize, const P
     assert!(sys.is_ready());
     let w = sys.params().box_size;
     for i in 0..sys.len() {
-        let x = sys.position(i);
+        let x = sys.position(i).unwrap();
         for a in 0..D {
             assert!(
                 x[a] >= 0.0 && x[a] < w,
                 "particle {i} axis {a}: position {} outside [0, {w})",
                 x[a]
             );
-            let v = sys.velocity(i)[a];
+            let v = sys.velocity(i).unwrap()[a];
             assert!(v.is_finite(), "particle {i}: velocity {v} while ready");
             let f = sys.forces()[i][a];
             assert!(f.is_finite(), "particle {i}: force {f} while ready");
@@ -700,11 +700,11 @@ fn explicit_in<const D: usize, const N: usize, const G: usize, const P: usize>(
             check_ready_state(&*sys);
             let torus = *sys.torus();
             for i in 0..n {
-                assert_eq!(sys.species(i), species[i]);
+                assert_eq!(sys.species(i).unwrap(), species[i]);
                 for a in 0..D {
-                    assert_eq!(sys.velocity(i)[a].to_bits(), vel[i][a].to_bits());
+                    assert_eq!(sys.velocity(i).unwrap()[a].to_bits(), vel[i][a].to_bits());
                     let want = pos[i][a].rem_euclid(w);
-                    let got = sys.position(i)[a];
+                    let got = sys.position(i).unwrap()[a];
                     let d = (got - want).abs();
                     let d = d.min(w - d);
                     assert!(

@@ -284,8 +284,7 @@ impl<const L: usize> AgglutinationMeter<L> {
         for word in words {
             w.put_u64(word);
         }
-        w.seal();
-        Ok(size)
+        w.seal()
     }
 
     /// Read a state written by [`encode`](Self::encode): the meter continues bit-exactly

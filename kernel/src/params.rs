@@ -187,7 +187,11 @@ impl Params {
     }
 
     /// Reduced mass m_ij = m_i m_j / (m_i + m_j) of a pair of species.
-    pub fn reduced_mass(&self, a: usize, b: usize) -> f64 {
+    pub fn reduced_mass(&self, a: Species, b: Species) -> f64 {
+        self.reduced_mass_of(a.index(), b.index())
+    }
+
+    fn reduced_mass_of(&self, a: usize, b: usize) -> f64 {
         let (mi, mj) = (self.species[a].mass, self.species[b].mass);
         mi * mj / (mi + mj)
     }
@@ -200,7 +204,7 @@ impl Params {
                 *cell = damping(
                     self.restitution[a][b],
                     self.stiffness,
-                    self.reduced_mass(a, b),
+                    self.reduced_mass_of(a, b),
                 );
             }
         }
@@ -215,7 +219,7 @@ impl Params {
                 let tc = contact_time(
                     self.restitution[a][b],
                     self.stiffness,
-                    self.reduced_mass(a, b),
+                    self.reduced_mass_of(a, b),
                 );
                 if tc < t {
                     t = tc;

@@ -53,34 +53,42 @@ pub const fn snapshot_size(d: usize, n: usize) -> usize {
 }
 
 /// Writes a frame (see the module docs) field by field, little-endian, into a buffer the
-/// caller has sized for all of it: [`begin`](Self::begin), the body's [`put`](Self::put)s,
-/// then [`seal`](Self::seal).
+/// caller sizes for all of it: [`begin`](Self::begin), the body's [`put`](Self::put)s,
+/// then [`seal`](Self::seal), which says whether it all fitted. A put that does not fit
+/// writes nothing, and nothing after it is written either.
 #[derive(Debug)]
 pub struct Writer<'a> {
     buf: &'a mut [u8],
+    /// Bytes asked for so far (written, unless past the buffer's end).
     at: usize,
+    /// A put did not fit; `at` keeps counting what was asked for.
+    overflowed: bool,
 }
 
 impl<'a> Writer<'a> {
     /// A writer at the start of `buf`.
     pub fn new(buf: &'a mut [u8]) -> Self {
-        Writer { buf, at: 0 }
+        Writer {
+            buf,
+            at: 0,
+            overflowed: false,
+        }
     }
 
-    /// Bytes written so far.
+    /// Bytes asked for so far: those written, while everything has fitted.
     pub fn position(&self) -> usize {
         self.at
     }
 
-    /// Append `bytes`.
-    ///
-    /// # Panics
-    /// If fewer than `bytes.len()` bytes of the buffer are left: the caller sizes the buffer
-    /// from what it is about to write (as [`snapshot_size`] does), so that is a bug of the
-    /// caller's, never of the data.
+    /// Append `bytes`, if they fit in what is left of the buffer (else see
+    /// [`seal`](Self::seal)).
     pub fn put(&mut self, bytes: &[u8]) {
-        self.buf[self.at..self.at + bytes.len()].copy_from_slice(bytes);
-        self.at += bytes.len();
+        let end = self.at.saturating_add(bytes.len());
+        match self.buf.get_mut(self.at..end) {
+            Some(room) if !self.overflowed => room.copy_from_slice(bytes),
+            _ => self.overflowed = true,
+        }
+        self.at = end;
     }
 
     /// Append a u64, little-endian.
@@ -94,11 +102,24 @@ impl<'a> Writer<'a> {
         self.put(&version.to_le_bytes());
     }
 
-    /// The frame's tail: the FNV-1a 64 checksum of everything written before it.
-    pub fn seal(&mut self) {
-        let mut h = Fnv1a::new();
-        h.bytes(&self.buf[..self.at]);
-        self.put(&h.finish().to_le_bytes());
+    /// The frame's tail: the FNV-1a 64 checksum of everything written before it. Returns
+    /// the frame's length, or [`Error::BufferTooSmall`] with the length it needed if any
+    /// put (this one included) did not fit; the buffer's contents are then unspecified.
+    pub fn seal(&mut self) -> Result<usize, Error> {
+        if !self.overflowed {
+            let mut h = Fnv1a::new();
+            h.bytes(&self.buf[..self.at]);
+            self.put(&h.finish().to_le_bytes());
+        } else {
+            self.at = self.at.saturating_add(8);
+        }
+        if self.overflowed {
+            return Err(Error::BufferTooSmall {
+                needed: self.at,
+                have: self.buf.len(),
+            });
+        }
+        Ok(self.at)
     }
 }
 
@@ -241,8 +262,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 }
             }
         }
-        w.seal();
-        Ok(size)
+        w.seal()
     }
 
     /// Restore a state written by [`write_snapshot`](Self::write_snapshot). Stepping on
@@ -435,6 +455,29 @@ fn decode_header<const D: usize, const N: usize>(buf: &[u8]) -> Result<Header, S
 mod tests {
     use super::*;
 
+    /// A buffer too short for the frame is reported by `seal` with the length needed, at
+    /// every length short of it, and never panics; nothing is written past the end.
+    #[test]
+    fn a_short_buffer_is_an_error_not_a_panic() {
+        for len in 0..31 {
+            let mut buf = [0u8; 40];
+            let (room, rest) = buf.split_at_mut(len);
+            let mut w = Writer::new(room);
+            w.begin(b"TESTTEST", 7);
+            w.put_u64(0x0102_0304_0506_0708);
+            w.put(b"abc");
+            assert_eq!(
+                w.seal(),
+                Err(Error::BufferTooSmall {
+                    needed: 31,
+                    have: len
+                }),
+                "{len} bytes"
+            );
+            assert!(rest.iter().all(|&b| b == 0), "wrote past {len} bytes");
+        }
+    }
+
     /// A frame written with `Writer` opens, checks and reads back; every damage is refused
     /// with its own error, and no read runs past the end.
     #[test]
@@ -444,8 +487,9 @@ mod tests {
         w.begin(b"TESTTEST", 7);
         w.put_u64(0x0102_0304_0506_0708);
         w.put(b"abc");
-        w.seal();
-        assert_eq!(w.position(), buf.len());
+        assert_eq!(w.seal(), Ok(31));
+        assert_eq!(w.position(), 31);
+        assert_eq!(buf.len(), 31);
 
         let mut r = open_frame(&buf, b"TESTTEST", 7, 11).unwrap();
         check_seal(&buf, buf.len()).unwrap();

@@ -515,13 +515,14 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     pub fn counters(&self) -> Counters {
         self.counters
     }
-    /// Species of particle i. Panics if `i >= len()`, like slice indexing.
-    pub fn species(&self, i: usize) -> Species {
-        if self.species[..self.len][i] == Species::Large as u8 {
+    /// Species of particle i, or `None` past `len()` (as `slice::get`).
+    pub fn species(&self, i: usize) -> Option<Species> {
+        let code = *self.species[..self.len].get(i)?;
+        Some(if code == Species::Large as u8 {
             Species::Large
         } else {
             Species::Small
-        }
+        })
     }
     /// Species codes (0 = L, 1 = S) of all particles.
     pub fn species_codes(&self) -> &[u8] {
@@ -531,22 +532,18 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     pub fn coordinates(&self) -> &[[u64; D]] {
         &self.pos[..self.len]
     }
-    /// Position of particle i in [0, W)^D, cm.
-    pub fn position(&self, i: usize) -> [f64; D] {
-        let q = self.pos[..self.len][i];
-        let mut x = [0.0; D];
-        for a in 0..D {
-            x[a] = self.torus.position(q[a]);
-        }
-        x
+    /// Position of particle i in [0, W)^D, cm, or `None` past `len()`.
+    pub fn position(&self, i: usize) -> Option<[f64; D]> {
+        let q = self.pos[..self.len].get(i)?;
+        Some(q.map(|c| self.torus.position(c)))
     }
     /// Velocities of all particles, cm/s.
     pub fn velocities(&self) -> &[[f64; D]] {
         &self.vel[..self.len]
     }
-    /// Velocity of particle i, cm/s.
-    pub fn velocity(&self, i: usize) -> [f64; D] {
-        self.vel[..self.len][i]
+    /// Velocity of particle i, cm/s, or `None` past `len()`.
+    pub fn velocity(&self, i: usize) -> Option<[f64; D]> {
+        self.vel[..self.len].get(i).copied()
     }
     /// Force carried into the next step (computed from the half-step velocity), dyn.
     pub fn forces(&self) -> &[[f64; D]] {

@@ -58,7 +58,7 @@ fn measured_restitution(a: Species, b: Species, dt: f64) -> f64 {
     let steps = ((gap / v0 + 0.05) / dt) as u64;
     sys.step(steps).unwrap();
     assert_eq!(sys.counters().contacts, 0, "still in contact after the run");
-    let rel = sys.velocity(0)[0] - sys.velocity(1)[0];
+    let rel = sys.velocity(0).unwrap()[0] - sys.velocity(1).unwrap()[0];
     -rel / v0
 }
 

@@ -104,7 +104,7 @@ fn placement_meets_the_tolerance_at_the_densest_grid_points() {
         let mut worst: f64 = 0.0;
         for i in 0..n {
             for j in i + 1..n {
-                let (a, b) = (sys.position(i), sys.position(j));
+                let (a, b) = (sys.position(i).unwrap(), sys.position(j).unwrap());
                 let mut d2 = 0.0;
                 for k in 0..2 {
                     let mut d = (a[k] - b[k]).abs();
@@ -112,8 +112,8 @@ fn placement_meets_the_tolerance_at_the_densest_grid_points() {
                     d2 += d * d;
                 }
                 let (di, dj) = (
-                    p.species[sys.species(i).index()].diameter,
-                    p.species[sys.species(j).index()].diameter,
+                    p.species[sys.species(i).unwrap().index()].diameter,
+                    p.species[sys.species(j).unwrap().index()].diameter,
                 );
                 let reach = 0.5 * (di + dj);
                 // Overlap relative to the pair's smaller diameter.
@@ -189,7 +189,7 @@ fn explicit_state_is_checked() {
         step: 7,
     };
     sys.init_explicit(&p, &outside).unwrap();
-    let x = sys.position(0);
+    let x = sys.position(0).unwrap();
     assert!(
         (x[0] - 39.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12,
         "{x:?}"
@@ -421,7 +421,7 @@ fn x_ave_needs_the_large_particles_in_line_order() {
     };
     line.init_random(&p, counts, 3, &PlacementOptions::default())
         .unwrap();
-    let x: Vec<f64> = (0..16).map(|i| line.position(i)[0]).collect();
+    let x: Vec<f64> = (0..16).map(|i| line.position(i).unwrap()[0]).collect();
     assert!(x[..6].windows(2).all(|w| w[0] < w[1]), "L: {:?}", &x[..6]);
     assert!(x[6..].windows(2).all(|w| w[0] < w[1]), "S: {:?}", &x[6..]);
     let spacing = line.large_spacing().unwrap();
@@ -615,4 +615,30 @@ fn a_bad_species_code_is_refused_and_changes_nothing() {
         Species::from_code(Species::Small.code()),
         Some(Species::Small)
     );
+}
+
+#[test]
+fn indexed_reads_past_the_end_are_none_not_a_panic() {
+    let mut sys = Small2D::new_boxed();
+    assert_eq!(
+        (sys.species(0), sys.position(0), sys.velocity(0)),
+        (None, None, None),
+        "an empty system has no particle 0"
+    );
+    let p = Params::paper_2d();
+    let state = ExplicitState {
+        species: &[Species::Large.code(), Species::Small.code()],
+        positions: &[[1.0, 1.0], [5.0, 5.0]],
+        velocities: &[[0.5, 0.0], [0.0, -0.5]],
+        step: 0,
+    };
+    sys.init_explicit(&p, &state).unwrap();
+    assert_eq!(sys.species(1), Some(Species::Small));
+    assert_eq!(sys.position(1), Some([5.0, 5.0]));
+    assert_eq!(sys.velocity(1), Some([0.0, -0.5]));
+    for i in [2, 3, usize::MAX] {
+        assert_eq!((sys.species(i), sys.position(i), sys.velocity(i)), (None, None, None));
+    }
+    let m = p.reduced_mass(Species::Large, Species::Small);
+    assert!((m - 1.0 * 0.025 / 1.025).abs() < 1e-15, "{m}");
 }

@@ -191,8 +191,8 @@ fn kernel_matches_lammps() {
 
         let (mut dx, mut dv, mut ix, mut iv) = (0.0f64, 0.0f64, 0, 0);
         for r in rows {
-            let p = sys.position(r.id);
-            let v = sys.velocity(r.id);
+            let p = sys.position(r.id).unwrap();
+            let v = sys.velocity(r.id).unwrap();
             for k in 0..2 {
                 let ex = min_image(p[k] - r.pos[k], w).abs();
                 let ev = (v[k] - r.vel[k]).abs();

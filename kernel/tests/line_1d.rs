@@ -18,13 +18,13 @@ fn block_state_is_unmixed_and_at_rest() {
     .unwrap();
     assert_eq!(line.len(), 15);
     for i in 0..5 {
-        assert_eq!(line.species(i), Species::Large);
-        assert!((line.position(i)[0] - i as f64).abs() < 1e-12);
+        assert_eq!(line.species(i).unwrap(), Species::Large);
+        assert!((line.position(i).unwrap()[0] - i as f64).abs() < 1e-12);
     }
     // S spread evenly over [4.5, 19.5]: spacing 1.5, first centre at 5.25.
     for k in 0..10 {
-        assert_eq!(line.species(5 + k), Species::Small);
-        assert!((line.position(5 + k)[0] - (5.25 + 1.5 * k as f64)).abs() < 1e-12);
+        assert_eq!(line.species(5 + k).unwrap(), Species::Small);
+        assert!((line.position(5 + k).unwrap()[0] - (5.25 + 1.5 * k as f64)).abs() < 1e-12);
     }
     assert!(line.velocities().iter().all(|v| v[0] == 0.0));
     assert!((line.large_spacing().unwrap() - 1.0).abs() < 1e-12);
@@ -70,9 +70,9 @@ fn meter_averages_over_the_window_only() {
         if (5000..=6000).contains(&n) {
             spacings.push(line.large_spacing().unwrap());
             // MSD as documented: offsets from L_1, minus their mean, against tau.
-            let x1 = line.position(0)[0];
+            let x1 = line.position(0).unwrap()[0];
             let o: Vec<f64> = (0..4)
-                .map(|i| (line.position(i)[0] - x1).rem_euclid(20.0))
+                .map(|i| (line.position(i).unwrap()[0] - x1).rem_euclid(20.0))
                 .collect();
             let c = o.iter().sum::<f64>() / 4.0;
             let p: Vec<f64> = o.iter().map(|v| v - c).collect();

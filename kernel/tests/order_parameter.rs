@@ -121,12 +121,12 @@ fn binned_phi_equals_the_field_phi() {
     let phi = phi(&sys, m);
     let mut sigma = vec![0.0; m * m];
     for i in 0..sys.len() {
-        let [x, y] = sys.position(i);
+        let [x, y] = sys.position(i).unwrap();
         let (ci, cj) = (
             (x / 40.0 * m as f64) as usize,
             (y / 40.0 * m as f64) as usize,
         );
-        sigma[ci.min(m - 1) + m * cj.min(m - 1)] += if sys.species(i) == Species::Large {
+        sigma[ci.min(m - 1) + m * cj.min(m - 1)] += if sys.species(i).unwrap() == Species::Large {
             1.0
         } else {
             -0.25

@@ -24,8 +24,8 @@ fn small_system(
     .unwrap();
     let mut rng = shaketray_kernel::rng::SplitMix64::new(seed ^ 0x5eed);
     let mut unit = || rng.next_unit() * 2.0 - 1.0;
-    let species: Vec<Species> = (0..sys.len()).map(|i| sys.species(i)).collect();
-    let positions: Vec<[f64; 2]> = (0..sys.len()).map(|i| sys.position(i)).collect();
+    let species: Vec<Species> = (0..sys.len()).map(|i| sys.species(i).unwrap()).collect();
+    let positions: Vec<[f64; 2]> = (0..sys.len()).map(|i| sys.position(i).unwrap()).collect();
     let velocities: Vec<[f64; 2]> = (0..sys.len())
         .map(|_| [speed * unit(), speed * unit()])
         .collect();
@@ -109,7 +109,11 @@ fn read_everything<const D: usize, const N: usize, const G: usize, const P: usiz
         sys.counters(),
     );
     for i in 0..n {
-        let _ = (sys.species(i), sys.position(i), sys.velocity(i));
+        let _ = (
+            sys.species(i).unwrap(),
+            sys.position(i).unwrap(),
+            sys.velocity(i).unwrap(),
+        );
     }
     let _ = (
         sys.species_codes(),

@@ -96,9 +96,9 @@ fn tiny_velocities_leave_no_subnormal_value_in_the_step() {
     let mut sys = load(&velocities);
     assert_normal(&*sys, "loaded");
     // Above the floor: kept bit for bit; at the floor (1e-100 is not below it): kept.
-    assert_eq!(sys.velocity(5), [1e-99, -1e-99]);
-    assert_eq!(sys.velocity(10), [-1e-100, 1e-100]);
-    assert_eq!(sys.velocity(2)[0].to_bits(), 0.0f64.to_bits());
+    assert_eq!(sys.velocity(5).unwrap(), [1e-99, -1e-99]);
+    assert_eq!(sys.velocity(10).unwrap(), [-1e-100, 1e-100]);
+    assert_eq!(sys.velocity(2).unwrap()[0].to_bits(), 0.0f64.to_bits());
     for n in 1..=400 {
         sys.step(1).unwrap();
         assert_normal(&*sys, &format!("after step {n}"));
@@ -151,7 +151,7 @@ fn a_free_particle_comes_to_rest_exactly_instead_of_decaying_into_subnormals() {
     let mut rest_from = None;
     for n in 1..=200_000u64 {
         sys.step(1).unwrap();
-        let vy = sys.velocity(0)[1];
+        let vy = sys.velocity(0).unwrap()[1];
         assert!(!vy.is_subnormal(), "step {n}: v_y = {vy:e}");
         assert!(!sys.forces()[0][1].is_subnormal(), "step {n}");
         if vy == 0.0 {
