@@ -632,116 +632,11 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> Default
 }
 
 #[cfg(test)]
-mod tests {
-    use super::System;
-    use crate::torus::DRIFT_LIMIT;
-
-    #[test]
-    fn drift_quantum_keeps_the_largest_move_exact() {
-        let mut params = crate::Params::paper_2d();
-        for w in [4.0, 10.0, 40.0, 240.0, 4000.0] {
-            params.box_size = w;
-            let mut sys = System::<2, 64, 64, 384>::new();
-            let state = crate::ExplicitState {
-                species: &[crate::Species::Small.code()],
-                positions: &[[0.5 * w, 0.5 * w]],
-                velocities: &[[0.0, 0.0]],
-                step: 0,
-            };
-            sys.init_explicit(&params, &state).unwrap();
-            // The largest move in quanta fits the rounding's exact range, and no coarser
-            // quantum is used than needed.
-            assert!(sys.max_move < DRIFT_LIMIT, "W = {w}");
-            if sys.drift_shift > 0 {
-                assert!(2.0 * sys.max_move >= DRIFT_LIMIT - 2.0, "W = {w}");
-            }
-        }
-    }
-
-    #[test]
-    fn memory_per_particle_is_as_documented() {
-        fn check<const D: usize, const N: usize, const G: usize, const P: usize>() {
-            let size = core::mem::size_of::<System<D, N, G, P>>();
-            let arrays = (32 * D + 9) * N + 4 * G + 8 * P;
-            assert!(
-                size >= arrays && size <= arrays + 512,
-                "D = {D}: {size} vs {arrays}"
-            );
-        }
-        check::<2, 1024, 1024, 8192>();
-        check::<2, 4096, 2048, 32768>();
-        check::<1, 256, 256, 2048>();
-    }
-}
+mod tests;
 
 /// `new_boxed` hands out zeroed memory as a `System`, which is only right because every
 /// field of the empty system, `System::new()`, is all zero bytes. Read field by field (the
 /// padding between them is never read: it holds no value).
 #[cfg(test)]
 #[allow(unsafe_code)]
-mod zero_bytes {
-    use super::System;
-    use core::mem::{offset_of, size_of, size_of_val};
-
-    fn nonzero_fields<const D: usize, const N: usize, const G: usize, const P: usize>(
-    ) -> heapless::Vec<&'static str, 32> {
-        extern crate std;
-        let sys = std::boxed::Box::new(System::<D, N, G, P>::new());
-        let base = (&*sys as *const System<D, N, G, P>).cast::<u8>();
-        let mut nonzero = heapless::Vec::new();
-        let mut covered = 0;
-        macro_rules! check {
-            ($($field:ident),* $(,)?) => {$(
-                let (at, len) = (offset_of!(System<D, N, G, P>, $field), size_of_val(&sys.$field));
-                // SAFETY: `at..at + len` are the bytes of the initialised field `$field` of
-                // the live value behind `base`; the nested types (`Params`, `Torus`,
-                // `PairLaw`, `Neighbours` and `Counters` of even capacities) hold only
-                // 8-byte values and arrays of u32 in pairs, so no padding within them.
-                let bytes = unsafe { core::slice::from_raw_parts(base.add(at), len) };
-                covered += len;
-                if bytes.iter().any(|&b| b != 0) {
-                    nonzero.push(stringify!($field)).unwrap();
-                }
-            )*};
-        }
-        check!(
-            params,
-            torus,
-            laws,
-            max_reach,
-            half_dt_over_mass,
-            skin,
-            skin_setting,
-            overlap_limit,
-            max_move,
-            drift_shift,
-            dt_per_quantum,
-            quantum_cm,
-            len,
-            step,
-            ready,
-            species,
-            pos,
-            vel,
-            force,
-            nbr,
-            counters,
-        );
-        // Every field is listed: they leave less than a word of padding after each of the
-        // three small ones (`drift_shift`, `ready`, `species`), so a field left off shows.
-        let size = size_of::<System<D, N, G, P>>();
-        assert!(
-            size - covered < 24,
-            "{} of {size} bytes in no listed field",
-            size - covered
-        );
-        nonzero
-    }
-
-    #[test]
-    fn every_field_of_the_empty_system_is_zero_bytes() {
-        assert_eq!(nonzero_fields::<2, 64, 64, 384>(), [] as [&str; 0]);
-        assert_eq!(nonzero_fields::<1, 64, 64, 384>(), [] as [&str; 0]);
-        assert_eq!(nonzero_fields::<2, 8, 8, 8>(), [] as [&str; 0]);
-    }
-}
+mod zero_bytes;

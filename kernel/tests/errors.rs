@@ -637,7 +637,10 @@ fn indexed_reads_past_the_end_are_none_not_a_panic() {
     assert_eq!(sys.position(1), Some([5.0, 5.0]));
     assert_eq!(sys.velocity(1), Some([0.0, -0.5]));
     for i in [2, 3, usize::MAX] {
-        assert_eq!((sys.species(i), sys.position(i), sys.velocity(i)), (None, None, None));
+        assert_eq!(
+            (sys.species(i), sys.position(i), sys.velocity(i)),
+            (None, None, None)
+        );
     }
     let m = p.reduced_mass(Species::Large, Species::Small);
     assert!((m - 1.0 * 0.025 / 1.025).abs() < 1e-15, "{m}");
