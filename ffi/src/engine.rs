@@ -209,17 +209,23 @@ pub(crate) unsafe fn place(
     config: Config,
 ) -> *mut Head {
     let head = mem as *mut Head;
-    head.write(Head {
-        magic: MAGIC,
-        tier: tier.tier as u32,
-        owned,
-        poisoned: false,
-        config,
-        placement: PlacementReport::default(),
-        profile: Profile::default(),
-        error: Message::new(),
-    });
-    for_tier!(tier.tier, H => H::place_meter(mem));
+    // SAFETY: the head is the first field of the #[repr(C)] handle, at offset 0, and the
+    // handle type `H` that `for_tier!` pairs with `tier.tier` is the one whose layout
+    // `tier.layout` is; so `mem` (writable and aligned for that layout, the caller's
+    // promise) is writable and aligned for both the head and `H`.
+    unsafe {
+        head.write(Head {
+            magic: MAGIC,
+            tier: tier.tier as u32,
+            owned,
+            poisoned: false,
+            config,
+            placement: PlacementReport::default(),
+            profile: Profile::default(),
+            error: Message::new(),
+        });
+        for_tier!(tier.tier, H => H::place_meter(mem));
+    }
     head
 }
 
@@ -227,7 +233,8 @@ pub(crate) unsafe fn place(
 ///
 /// # Safety
 /// `head` is NULL or points to readable memory of at least a `Head` (a handle created by
-/// this library and not yet freed, for the result to be `Ok`).
+/// this library and not yet freed, for the result to be `Ok`), and nothing else uses the
+/// handle while the returned reference lives.
 pub(crate) unsafe fn resolve<'a>(head: *mut Head) -> Result<&'a mut dyn Engine, Failure> {
     if head.is_null() {
         return Err(fail!(NullPointer, "sys is NULL"));
@@ -238,7 +245,11 @@ pub(crate) unsafe fn resolve<'a>(head: *mut Head) -> Result<&'a mut dyn Engine, 
             "sys = {head:p} is not a shaketray handle (misaligned)"
         ));
     }
-    match (*head).magic {
+    // SAFETY: `head` is non-NULL and aligned (checked above) and, by the caller's promise,
+    // readable as a `Head`; only its u64 and u32 fields are read, for which any bits are a
+    // value, so memory that is not a handle is refused below, not misread.
+    let (magic, stored) = unsafe { ((*head).magic, (*head).tier) };
+    match magic {
         MAGIC => {}
         DEAD => {
             return Err(fail!(
@@ -253,14 +264,17 @@ pub(crate) unsafe fn resolve<'a>(head: *mut Head) -> Result<&'a mut dyn Engine, 
             ))
         }
     }
-    let Some(tier) = tier_of((*head).tier) else {
+    let Some(tier) = tier_of(stored) else {
         return Err(fail!(
             BadHandle,
-            "sys = {head:p} is not a live shaketray handle (tier {})",
-            (*head).tier
+            "sys = {head:p} is not a live shaketray handle (tier {stored})"
         ));
     };
-    Ok(for_tier!(tier.tier, H => &mut *(head as *mut H) as &mut dyn Engine))
+    // SAFETY: a live magic and a known tier: by the caller's promise this is a handle that
+    // `place` made and `shaketray_free` has not released, so the memory is a whole `H`, the
+    // type `for_tier!` pairs with the tier `place` stored; the caller also promises that
+    // nothing else uses the handle while the returned reference lives.
+    Ok(for_tier!(tier.tier, H => unsafe { &mut *(head as *mut H) } as &mut dyn Engine))
 }
 
 /// Release a live handle: mark it dead and, if the library allocated it, free it.
@@ -268,12 +282,20 @@ pub(crate) unsafe fn resolve<'a>(head: *mut Head) -> Result<&'a mut dyn Engine, 
 /// # Safety
 /// `head` was accepted by [`resolve`] and is not used afterwards.
 pub(crate) unsafe fn release(head: *mut Head) {
-    let (owned, tier) = ((*head).owned, (*head).tier);
-    (*head).magic = DEAD;
+    // SAFETY: `resolve` accepted `head`: a live handle, whose head is valid to read and
+    // write (the caller's promise).
+    let (owned, tier) = unsafe {
+        let fields = ((*head).owned, (*head).tier);
+        (*head).magic = DEAD;
+        fields
+    };
     if owned {
         if let Some(tier) = tier_of(tier) {
             // Every part of a handle is plain data: nothing to drop.
-            std::alloc::dealloc(head as *mut u8, tier.layout);
+            // SAFETY: `owned` is set only by `lifecycle::allocate`, which got `head` from
+            // `alloc_zeroed(tier.layout)` for the tier it stored, so this is that
+            // allocation with its layout; the caller uses `head` no more.
+            unsafe { std::alloc::dealloc(head as *mut u8, tier.layout) };
         }
     }
 }
@@ -329,10 +351,10 @@ pub(crate) trait Engine {
     fn is_ready(&self) -> bool;
     fn counters(&self) -> Counters;
     /// # Safety
-    /// `out` is valid for `len() * D` writes of f64.
+    /// `out` is aligned and valid for `len() * D` writes of f64.
     unsafe fn write_positions(&self, out: *mut f64);
     /// # Safety
-    /// `out` is valid for `len() * D` writes of f64.
+    /// `out` is aligned and valid for `len() * D` writes of f64.
     unsafe fn write_velocities(&self, out: *mut f64);
     fn species_codes(&self) -> &[u8];
     fn order_parameter(&mut self, m: usize) -> Result<f64, Error>;
@@ -358,9 +380,16 @@ impl<
         const S: usize,
     > Handle<D, N, G, P, M, S>
 {
+    /// Write the meter of a fresh handle (off) into `mem`.
+    ///
+    /// # Safety
+    /// `mem` is aligned and valid for writes of a `Self`.
     unsafe fn place_meter(mem: *mut u8) {
         let h = mem as *mut Self;
-        core::ptr::addr_of_mut!((*h).meter).write(M::off());
+        // SAFETY: `mem` is writable and aligned for a `Self` (the caller's promise), so
+        // for its `meter` field; `addr_of_mut!` makes no reference to the rest, which may
+        // still be only zeroed bytes.
+        unsafe { core::ptr::addr_of_mut!((*h).meter).write(M::off()) };
     }
 }
 
@@ -518,15 +547,20 @@ impl<
             .enumerate()
         {
             for (a, &v) in x.iter().enumerate() {
-                out.add(i * D + a).write(v);
+                // SAFETY: i < len() and a < D, so i * D + a < len() * D, within the
+                // aligned, writable doubles the caller promises.
+                unsafe { out.add(i * D + a).write(v) };
             }
         }
     }
 
     unsafe fn write_velocities(&self, out: *mut f64) {
+        // `velocities()` holds len() particles.
         for (i, v) in self.sys.velocities().iter().enumerate() {
             for (a, &c) in v.iter().enumerate() {
-                out.add(i * D + a).write(c);
+                // SAFETY: i < len() and a < D, so i * D + a < len() * D, within the
+                // aligned, writable doubles the caller promises.
+                unsafe { out.add(i * D + a).write(c) };
             }
         }
     }

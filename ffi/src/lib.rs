@@ -15,7 +15,14 @@
 //! [`shaketray_status`]; the detailed message of a failure is recorded on the handle (or,
 //! for calls without one, on the calling thread) for `shaketray_last_error`.
 #![allow(non_camel_case_types)]
-// Each function's documentation (which becomes the header) states what its pointers must be.
+// Every unsafe operation sits in an `unsafe` block, even in an `unsafe fn`, and each block
+// says why it is sound in a `// SAFETY:` comment (the caller's promises it relies on are
+// listed in `boundary`).
+#![deny(unsafe_op_in_unsafe_fn)]
+#![deny(clippy::undocumented_unsafe_blocks)]
+// Each entry point's documentation (which becomes the header) states what its pointers
+// must be; a `# Safety` heading there would only repeat it in the header. (The lint asks
+// nothing of crate-private functions; those taking raw pointers have a `# Safety` section.)
 #![allow(clippy::missing_safety_doc)]
 // A failure carries its message in fixed storage so that no error path allocates (callers
 // of `shaketray_init_in` may have no heap); it is only ever built on failure.
@@ -431,6 +438,10 @@ mod tests {
     fn a_panic_becomes_a_status_and_poisons_the_handle() {
         let mut p = core::mem::MaybeUninit::<shaketray_params>::zeroed();
         let mut sys = core::ptr::null_mut();
+        // SAFETY: `p` is zeroed memory of a `shaketray_params` with `size` set, `sys` a
+        // local the library writes a handle into (then used on this thread only, and
+        // freed last), `buf` a local array of `buf.len()` chars, which
+        // `shaketray_last_error` NUL-terminates since its length is not 0.
         unsafe {
             (*p.as_mut_ptr()).size = core::mem::size_of::<shaketray_params>() as u32;
             assert_eq!(shaketray_params_default(2, p.as_mut_ptr()), Status::Ok);

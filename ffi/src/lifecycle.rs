@@ -15,7 +15,8 @@ pub(crate) fn allocate(cfg: Config, capacity: usize) -> Result<*mut Head, Failur
             tier.tier.capacity().particles
         ));
     }
-    // SAFETY: `mem` is fresh, zeroed and of the tier's layout.
+    // SAFETY: `mem` is not NULL (checked above) and fresh from `alloc_zeroed` of the
+    // tier's layout: writable, aligned and zeroed for it, as `place` needs.
     Ok(unsafe { engine::place(tier, mem, true, cfg) })
 }
 
@@ -58,6 +59,11 @@ pub(crate) fn set_block(e: &mut dyn Engine, counts: Counts) -> Result<(), Failur
     Ok(e.set_state(&Init::Block { counts })?)
 }
 
+/// The explicit state of `shaketray_set_explicit`, checked.
+///
+/// # Safety
+/// Each of `species` (`n` bytes), `positions` and `velocities` (`n * D` doubles each) is
+/// NULL or valid for reads of that many elements during the call.
 pub(crate) unsafe fn set_explicit(
     e: &mut dyn Engine,
     n: usize,
@@ -74,9 +80,16 @@ pub(crate) unsafe fn set_explicit(
         ));
     }
     let d = e.head().config.dimension as usize;
-    let species = input_slice(species, n, "species")?;
-    let positions = input_slice(positions, n * d, "positions")?;
-    let velocities = input_slice(velocities, n * d, "velocities")?;
+    // SAFETY: the caller's promise for the arrays: `species` NULL or `n` readable bytes,
+    // `positions` and `velocities` NULL or `n * D` readable doubles each (n <= the
+    // capacity, checked above, so `n * d` does not overflow).
+    let (species, positions, velocities) = unsafe {
+        (
+            input_slice(species, n, "species")?,
+            input_slice(positions, n * d, "positions")?,
+            input_slice(velocities, n * d, "velocities")?,
+        )
+    };
     Ok(e.set_state(&Init::Explicit {
         species,
         positions,
@@ -108,8 +121,12 @@ pub unsafe extern "C" fn shaketray_system_size(
         check_out(size, "size")?;
         check_out(align, "align")?;
         let tier = engine::pick_tier(dimension, capacity)?;
-        size.write(tier.layout.size());
-        align.write(tier.layout.align());
+        // SAFETY: the *output* promise for `size` and `align`, which `check_out` found
+        // non-NULL and aligned.
+        unsafe {
+            size.write(tier.layout.size());
+            align.write(tier.layout.align());
+        }
         Ok(())
     })
 }
@@ -130,7 +147,9 @@ pub unsafe extern "C" fn shaketray_new(
     capacity: usize,
     out: *mut *mut shaketray_system,
 ) -> shaketray_status {
-    run_free(|| {
+    // SAFETY: the *output* promise for `out` (written once `check_out` found it non-NULL and
+    // aligned) and the *struct* promise for `params` (`read_params`'s contract).
+    run_free(|| unsafe {
         check_out(out, "out")?;
         out.write(core::ptr::null_mut());
         let cfg = config_of(&read_params(params)?)?;
@@ -161,7 +180,12 @@ pub unsafe extern "C" fn shaketray_init_in(
     capacity: usize,
     out: *mut *mut shaketray_system,
 ) -> shaketray_status {
-    run_free(|| {
+    // SAFETY: the *output* promise for `out` (written once `check_out` found it non-NULL and
+    // aligned), the *struct* promise for `params` (`read_params`'s contract) and the *array*
+    // promise for `memory`: `memory_size` writable bytes, which (as documented) nothing else
+    // uses until `shaketray_free`. `memory` is checked below to be non-NULL, aligned for the
+    // tier and at least its size, so once zeroed it is what `engine::place` needs.
+    run_free(|| unsafe {
         check_out(out, "out")?;
         out.write(core::ptr::null_mut());
         if memory.is_null() {
@@ -203,7 +227,9 @@ pub unsafe extern "C" fn shaketray_free(sys: *mut shaketray_system) -> shaketray
     if sys.is_null() {
         return Status::Ok;
     }
-    run_free(|| {
+    // SAFETY: the *handle* promise for `sys`, which is `resolve`'s contract; `release` gets
+    // only a handle that `resolve` accepted, and the caller uses it no more (documented).
+    run_free(|| unsafe {
         let head = sys as *mut Head;
         engine::resolve(head)?;
         engine::release(head);
@@ -237,10 +263,13 @@ pub unsafe extern "C" fn shaketray_set_area_fractions(
     rho_small: f64,
     seed: u64,
 ) -> shaketray_status {
-    run_on(sys, |e| {
-        let counts = counts_for_area_fractions(&e.head().config, rho_large, rho_small)?;
-        set_random(e, counts, seed, false)
-    })
+    // SAFETY: the *handle* promise for `sys`, which is `run_on`'s contract.
+    unsafe {
+        run_on(sys, |e| {
+            let counts = counts_for_area_fractions(&e.head().config, rho_large, rho_small)?;
+            set_random(e, counts, seed, false)
+        })
+    }
 }
 
 /// Replace the state by a random state of `n_large` L and `n_small` S particles from
@@ -260,7 +289,8 @@ pub unsafe extern "C" fn shaketray_set_random(
     n_small: usize,
     seed: u64,
 ) -> shaketray_status {
-    run_on(sys, |e| set_random(e, total(n_large, n_small)?, seed, true))
+    // SAFETY: the *handle* promise for `sys`, which is `run_on`'s contract.
+    unsafe { run_on(sys, |e| set_random(e, total(n_large, n_small)?, seed, true)) }
 }
 
 /// Replace the state by the 1D unmixed block (1D only): L centres one D_L apart from
@@ -281,7 +311,8 @@ pub unsafe extern "C" fn shaketray_set_block(
     n_large: usize,
     n_small: usize,
 ) -> shaketray_status {
-    run_on(sys, |e| set_block(e, total(n_large, n_small)?))
+    // SAFETY: the *handle* promise for `sys`, which is `run_on`'s contract.
+    unsafe { run_on(sys, |e| set_block(e, total(n_large, n_small)?)) }
 }
 
 /// Replace the state by `n` given particles (copied): `species[n]` codes
@@ -305,9 +336,14 @@ pub unsafe extern "C" fn shaketray_set_explicit(
     velocities: *const f64,
     step: u64,
 ) -> shaketray_status {
-    run_on(sys, |e| {
-        set_explicit(e, n, species, positions, velocities, step)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_on`'s contract) and the *array* promise
+    // for `species` (`n` bytes), `positions` and `velocities` (`n * D` doubles each), which
+    // is `set_explicit`'s.
+    unsafe {
+        run_on(sys, |e| {
+            set_explicit(e, n, species, positions, velocities, step)
+        })
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -324,5 +360,6 @@ pub unsafe extern "C" fn shaketray_step(
     sys: *mut shaketray_system,
     steps: u64,
 ) -> shaketray_status {
-    run_on(sys, |e| Ok(e.step(steps)?))
+    // SAFETY: the *handle* promise for `sys`, which is `run_on`'s contract.
+    unsafe { run_on(sys, |e| Ok(e.step(steps)?)) }
 }

@@ -95,11 +95,15 @@ pub(crate) fn default_config(dimension: u32) -> Config {
 pub(crate) unsafe fn read_params(
     params: *const shaketray_params,
 ) -> Result<shaketray_params, Failure> {
-    read_struct(params, "params", |p| {
-        // SAFETY: the size is at least 8, so the dimension is the caller's.
+    let defaults = |p: *const shaketray_params| {
+        // SAFETY: `read_struct` calls this only with its non-NULL, aligned `p` once it has
+        // found `p->size` >= 8, so bytes 4..8, the u32 `dimension`, are the caller's,
+        // readable and aligned.
         let dimension = unsafe { (p as *const u32).add(1).read() };
         params_of(&default_config(dimension))
-    })
+    };
+    // SAFETY: this function's contract is `read_struct`'s.
+    unsafe { read_struct(params, "params", defaults) }
 }
 
 pub(crate) fn counts_for_area_fractions(
@@ -149,7 +153,9 @@ pub unsafe extern "C" fn shaketray_params_default(
     dimension: u32,
     out: *mut shaketray_params,
 ) -> shaketray_status {
-    run_free(|| {
+    // SAFETY: the *struct* promise for `out`: NULL or `out->size` readable and writable
+    // bytes, the contract of `check_struct_out` and `write_struct`.
+    run_free(|| unsafe {
         check_struct_out(out, "out")?;
         if dimension != 1 && dimension != 2 {
             return Err(fail!(
@@ -171,7 +177,8 @@ pub unsafe extern "C" fn shaketray_params_default(
 pub unsafe extern "C" fn shaketray_params_validate(
     params: *const shaketray_params,
 ) -> shaketray_status {
-    run_free(|| config_of(&read_params(params)?).map(|_| ()))
+    // SAFETY: the *struct* promise for `params`, which is `read_params`'s contract.
+    run_free(|| unsafe { config_of(&read_params(params)?).map(|_| ()) })
 }
 
 /// The particle counts of area fractions (rho_L, rho_S) in 2D: N = round(rho 4 W^2 /
@@ -190,7 +197,10 @@ pub unsafe extern "C" fn shaketray_counts_for_area_fractions(
     n_large: *mut usize,
     n_small: *mut usize,
 ) -> shaketray_status {
-    run_free(|| {
+    // SAFETY: the *struct* promise for `params` (`read_params`'s contract) and the *output*
+    // promise for `n_large` and `n_small`, written only once `check_out` found them
+    // non-NULL and aligned.
+    run_free(|| unsafe {
         check_out(n_large, "n_large")?;
         check_out(n_small, "n_small")?;
         let cfg = config_of(&read_params(params)?)?;

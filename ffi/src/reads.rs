@@ -64,26 +64,30 @@ pub unsafe extern "C" fn shaketray_get_info(
     sys: *const shaketray_system,
     out: *mut shaketray_info,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        let counts = e.counts();
-        let meter_samples = match e.reading() {
-            Reading::Meter { samples, .. } => samples,
-            _ => 0,
-        };
-        let info = shaketray_info {
-            size: 0,
-            dimension: e.head().config.dimension,
-            ready: e.is_ready(),
-            capacity: e.capacity() as u64,
-            particles: e.len() as u64,
-            large: counts.large as u64,
-            small: counts.small as u64,
-            step: e.step_count(),
-            time: e.time(),
-            meter_samples,
-        };
-        write_struct(out, "out", info)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *struct*
+    // promise for `out` (`write_struct`'s).
+    unsafe {
+        run_read(sys, |e| {
+            let counts = e.counts();
+            let meter_samples = match e.reading() {
+                Reading::Meter { samples, .. } => samples,
+                _ => 0,
+            };
+            let info = shaketray_info {
+                size: 0,
+                dimension: e.head().config.dimension,
+                ready: e.is_ready(),
+                capacity: e.capacity() as u64,
+                particles: e.len() as u64,
+                large: counts.large as u64,
+                small: counts.small as u64,
+                step: e.step_count(),
+                time: e.time(),
+                meter_samples,
+            };
+            write_struct(out, "out", info)
+        })
+    }
 }
 
 /// The system's parameters into `*out` (those it was created with; after
@@ -97,9 +101,13 @@ pub unsafe extern "C" fn shaketray_get_params(
     sys: *const shaketray_system,
     out: *mut shaketray_params,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        write_struct(out, "out", params_of(&e.head().config))
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *struct*
+    // promise for `out` (`write_struct`'s).
+    unsafe {
+        run_read(sys, |e| {
+            write_struct(out, "out", params_of(&e.head().config))
+        })
+    }
 }
 
 /// The work counters into `*out`; set `out->size` first.
@@ -111,22 +119,26 @@ pub unsafe extern "C" fn shaketray_get_counters(
     sys: *const shaketray_system,
     out: *mut shaketray_counters,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        let c = e.counters();
-        let p = e.head().placement;
-        let counters = shaketray_counters {
-            size: 0,
-            contacts: c.contacts,
-            listed_pairs: c.listed_pairs,
-            neighbour_builds: c.neighbour_builds,
-            neighbour_fallbacks: c.neighbour_fallbacks,
-            deepest_overlap: c.deepest_overlap,
-            deepest_overlap_seen: c.deepest_overlap_seen,
-            placement_iterations: u64::from(p.iterations),
-            placement_max_overlap: p.max_overlap_fraction,
-        };
-        write_struct(out, "out", counters)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *struct*
+    // promise for `out` (`write_struct`'s).
+    unsafe {
+        run_read(sys, |e| {
+            let c = e.counters();
+            let p = e.head().placement;
+            let counters = shaketray_counters {
+                size: 0,
+                contacts: c.contacts,
+                listed_pairs: c.listed_pairs,
+                neighbour_builds: c.neighbour_builds,
+                neighbour_fallbacks: c.neighbour_fallbacks,
+                deepest_overlap: c.deepest_overlap,
+                deepest_overlap_seen: c.deepest_overlap_seen,
+                placement_iterations: u64::from(p.iterations),
+                placement_max_overlap: p.max_overlap_fraction,
+            };
+            write_struct(out, "out", counters)
+        })
+    }
 }
 
 /// Where the time went since the state was set (see `shaketray_profile`) into `*out`;
@@ -139,22 +151,26 @@ pub unsafe extern "C" fn shaketray_get_profile(
     sys: *const shaketray_system,
     out: *mut shaketray_profile,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        let p = &e.head().profile;
-        let profile = shaketray_profile {
-            size: 0,
-            steps: p.steps,
-            step_seconds: p.step,
-            neighbour_seconds: p.phases.neighbours,
-            force_seconds: p.phases.forces,
-            integration_seconds: p.phases.integration,
-            meter_seconds: p.phases.sampling,
-            order_parameter_calls: p.order_parameter_calls,
-            order_parameter_seconds: p.order_parameter,
-            placement_seconds: p.placement,
-        };
-        write_struct(out, "out", profile)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *struct*
+    // promise for `out` (`write_struct`'s).
+    unsafe {
+        run_read(sys, |e| {
+            let p = &e.head().profile;
+            let profile = shaketray_profile {
+                size: 0,
+                steps: p.steps,
+                step_seconds: p.step,
+                neighbour_seconds: p.phases.neighbours,
+                force_seconds: p.phases.forces,
+                integration_seconds: p.phases.integration,
+                meter_seconds: p.phases.sampling,
+                order_parameter_calls: p.order_parameter_calls,
+                order_parameter_seconds: p.order_parameter,
+                placement_seconds: p.placement,
+            };
+            write_struct(out, "out", profile)
+        })
+    }
 }
 
 /// Copy the positions, in cm in [0, W), particle-major (x0, y0, x1, y1, ... in 2D), into
@@ -171,7 +187,11 @@ pub unsafe extern "C" fn shaketray_copy_positions(
     len: usize,
     needed: *mut usize,
 ) -> shaketray_status {
-    copy_per_axis(sys, buf, len, needed, |e, out| e.write_positions(out))
+    // SAFETY: the *handle*, *array* (`buf`, `len` doubles) and *output* (`needed`) promises
+    // are `copy_per_axis`'s contract; it calls the write only with a `buf` that
+    // `out_buffer` found non-NULL, aligned and holding len() * D doubles, as
+    // `write_positions` needs.
+    unsafe { copy_per_axis(sys, buf, len, needed, |e, out| e.write_positions(out)) }
 }
 
 /// Copy the velocities, in cm/s, particle-major, into `buf` (as
@@ -186,12 +206,21 @@ pub unsafe extern "C" fn shaketray_copy_velocities(
     len: usize,
     needed: *mut usize,
 ) -> shaketray_status {
-    copy_per_axis(sys, buf, len, needed, |e, out| e.write_velocities(out))
+    // SAFETY: the *handle*, *array* (`buf`, `len` doubles) and *output* (`needed`) promises
+    // are `copy_per_axis`'s contract; it calls the write only with a `buf` that
+    // `out_buffer` found non-NULL, aligned and holding len() * D doubles, as
+    // `write_velocities` needs.
+    unsafe { copy_per_axis(sys, buf, len, needed, |e, out| e.write_velocities(out)) }
 }
 
 /// What `shaketray_copy_positions` and `shaketray_copy_velocities` share: one double per
 /// particle and axis, checked against `len`, written by `write` into a buffer that holds
-/// them all.
+/// them all. `write` is called at most once, with a `buf` that is not NULL, is aligned and
+/// holds at least len() * D doubles.
+///
+/// # Safety
+/// The *handle* promise for `sys`, the *array* promise for `buf` (`len` doubles) and the
+/// *output* promise for `needed` (see [`boundary`]).
 pub(crate) unsafe fn copy_per_axis(
     sys: *const shaketray_system,
     buf: *mut f64,
@@ -199,14 +228,18 @@ pub(crate) unsafe fn copy_per_axis(
     needed: *mut usize,
     write: impl FnOnce(&dyn Engine, *mut f64),
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        let n = e.len() * e.head().config.dimension as usize;
-        put_opt(needed, "needed", n)?;
-        if let Some(buf) = out_buffer(buf, len, n, "buf")? {
-            write(e, buf);
-        }
-        Ok(())
-    })
+    // SAFETY: the *handle* promise for `sys` is `run_read`'s contract and the *output*
+    // promise for `needed` is `put_opt`'s.
+    unsafe {
+        run_read(sys, |e| {
+            let n = e.len() * e.head().config.dimension as usize;
+            put_opt(needed, "needed", n)?;
+            if let Some(buf) = out_buffer(buf, len, n, "buf")? {
+                write(e, buf);
+            }
+            Ok(())
+        })
+    }
 }
 
 /// Copy the species codes (0 = L, 1 = S), one byte per particle, into `buf`, which holds
@@ -222,14 +255,20 @@ pub unsafe extern "C" fn shaketray_copy_species(
     len: usize,
     needed: *mut usize,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        let codes = e.species_codes();
-        put_opt(needed, "needed", codes.len())?;
-        if let Some(buf) = out_buffer(buf, len, codes.len(), "buf")? {
-            core::ptr::copy_nonoverlapping(codes.as_ptr(), buf, codes.len());
-        }
-        Ok(())
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract), the *output* promise
+    // for `needed` (`put_opt`'s), and the *array* promise for `buf`: `out_buffer` found it
+    // non-NULL and holding at least `codes.len()` bytes, in the caller's memory, so
+    // disjoint from the codes, which are in the handle.
+    unsafe {
+        run_read(sys, |e| {
+            let codes = e.species_codes();
+            put_opt(needed, "needed", codes.len())?;
+            if let Some(buf) = out_buffer(buf, len, codes.len(), "buf")? {
+                core::ptr::copy_nonoverlapping(codes.as_ptr(), buf, codes.len());
+            }
+            Ok(())
+        })
+    }
 }
 
 /// The order parameter Phi (Eq. 7 of the paper) on an M x M grid (M = 40 in the paper)
@@ -246,11 +285,15 @@ pub unsafe extern "C" fn shaketray_order_parameter(
     m: u32,
     out: *mut f64,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        check_out(out, "out")?;
-        let phi = e.order_parameter(m as usize)?;
-        put(out, "out", phi)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
+    // promise for `out` (`put`'s).
+    unsafe {
+        run_read(sys, |e| {
+            check_out(out, "out")?;
+            let phi = e.order_parameter(m as usize)?;
+            put(out, "out", phi)
+        })
+    }
 }
 
 /// The current spacing of the L particles along the 1D line, (x^L_last - x^L_first mod
@@ -264,11 +307,15 @@ pub unsafe extern "C" fn shaketray_large_spacing(
     sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        check_out(out, "out")?;
-        let v = e.large_spacing()?;
-        put(out, "out", v)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
+    // promise for `out` (`put`'s).
+    unsafe {
+        run_read(sys, |e| {
+            check_out(out, "out")?;
+            let v = e.large_spacing()?;
+            put(out, "out", v)
+        })
+    }
 }
 
 /// x_ave^L (Eq. 8), in cm, into `*out`: the mean L spacing over the steps of the window
@@ -285,11 +332,15 @@ pub unsafe extern "C" fn shaketray_mean_large_spacing(
     sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        check_out(out, "out")?;
-        let v = meter_value(e, "x_ave^L", |mean, _| mean)?;
-        put(out, "out", v)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
+    // promise for `out` (`put`'s).
+    unsafe {
+        run_read(sys, |e| {
+            check_out(out, "out")?;
+            let v = meter_value(e, "x_ave^L", |mean, _| mean)?;
+            put(out, "out", v)
+        })
+    }
 }
 
 /// The MSD of the L particles relative to their centre of mass, in cm^2, averaged over
@@ -302,11 +353,15 @@ pub unsafe extern "C" fn shaketray_msd(
     sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        check_out(out, "out")?;
-        let v = meter_value(e, "the MSD", |_, msd| msd)?;
-        put(out, "out", v)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
+    // promise for `out` (`put`'s).
+    unsafe {
+        run_read(sys, |e| {
+            check_out(out, "out")?;
+            let v = meter_value(e, "the MSD", |_, msd| msd)?;
+            put(out, "out", v)
+        })
+    }
 }
 
 /// The 64-bit state hash (FNV-1a over the canonical state: parameters, step count, and
@@ -321,5 +376,7 @@ pub unsafe extern "C" fn shaketray_state_hash(
     sys: *const shaketray_system,
     out: *mut u64,
 ) -> shaketray_status {
-    run_read(sys, |e| put(out, "out", e.state_hash()))
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
+    // promise for `out` (`put`'s).
+    unsafe { run_read(sys, |e| put(out, "out", e.state_hash())) }
 }

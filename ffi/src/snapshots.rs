@@ -22,16 +22,21 @@ pub unsafe extern "C" fn shaketray_snapshot_write(
     len: usize,
     size: *mut usize,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        let ready = if e.is_ready() {
-            Ok(())
-        } else {
-            Err(Error::NotReady.into())
-        };
-        write_sized(buf, len, size, e.snapshot_size(), ready, |b| {
-            e.write_snapshot(b)
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract), and the *array* and
+    // *output* promises for `buf` (`len` bytes) and `size`, which are `write_sized`'s
+    // contract.
+    unsafe {
+        run_read(sys, |e| {
+            let ready = if e.is_ready() {
+                Ok(())
+            } else {
+                Err(Error::NotReady.into())
+            };
+            write_sized(buf, len, size, e.snapshot_size(), ready, |b| {
+                e.write_snapshot(b)
+            })
         })
-    })
+    }
 }
 
 /// The `*_write` calls' convention: `size`, if not NULL, receives `needed`; a `buf` that is
@@ -39,7 +44,8 @@ pub unsafe extern "C" fn shaketray_snapshot_write(
 /// writes. Nothing of the caller's bytes is touched on a refusal.
 ///
 /// # Safety
-/// `buf` is NULL or valid for `len` writes; `size` is NULL or valid for one write.
+/// `buf` is NULL or valid for `len` writes, in memory disjoint from the handle's; `size` is
+/// NULL or valid for one write.
 pub(crate) unsafe fn write_sized(
     buf: *mut u8,
     len: usize,
@@ -48,12 +54,20 @@ pub(crate) unsafe fn write_sized(
     ready: Result<(), Failure>,
     write: impl FnOnce(&mut [u8]) -> Result<usize, Error>,
 ) -> Result<(), Failure> {
-    put_opt(size, "size", needed)?;
+    // SAFETY: `size` is NULL or valid for one write, this function's contract and
+    // `put_opt`'s.
+    unsafe { put_opt(size, "size", needed)? };
     if let Some(buf) = out_buffer(buf, len, needed, "buf")? {
         ready?;
         // The caller's bytes may be uninitialised: zero them before lending them out.
-        core::ptr::write_bytes(buf, 0, needed);
-        write(core::slice::from_raw_parts_mut(buf, needed))?;
+        // SAFETY: `out_buffer` found `buf` non-NULL and `len` >= `needed`, and the caller
+        // promises `len` writable bytes at it, its own memory, disjoint from the handle
+        // that `write` reads; once zeroed they are initialised, and the slice ends with
+        // this call.
+        unsafe {
+            core::ptr::write_bytes(buf, 0, needed);
+            write(core::slice::from_raw_parts_mut(buf, needed))?;
+        }
     }
     Ok(())
 }
@@ -81,10 +95,15 @@ pub unsafe extern "C" fn shaketray_snapshot_restore(
     buf: *const u8,
     len: usize,
 ) -> shaketray_status {
-    run_on(sys, |e| {
-        let bytes = input_slice(buf, len, "buf")?;
-        Ok(e.restore_snapshot(bytes)?)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_on`'s contract) and the *array* promise
+    // for `buf` (`len` readable bytes, `input_slice`'s contract); the slice does not
+    // outlive the call.
+    unsafe {
+        run_on(sys, |e| {
+            let bytes = input_slice(buf, len, "buf")?;
+            Ok(e.restore_snapshot(bytes)?)
+        })
+    }
 }
 
 /// Write the 1D meter's running sums (the saved-state format of the kernel's
@@ -107,10 +126,15 @@ pub unsafe extern "C" fn shaketray_meter_write(
     len: usize,
     size: *mut usize,
 ) -> shaketray_status {
-    run_read(sys, |e| {
-        running_meter(e, "the meter's saved state")?;
-        write_sized(buf, len, size, e.meter_size(), Ok(()), |b| e.write_meter(b))
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract), and the *array* and
+    // *output* promises for `buf` (`len` bytes) and `size`, which are `write_sized`'s
+    // contract.
+    unsafe {
+        run_read(sys, |e| {
+            running_meter(e, "the meter's saved state")?;
+            write_sized(buf, len, size, e.meter_size(), Ok(()), |b| e.write_meter(b))
+        })
+    }
 }
 
 /// Replace the 1D meter's running sums by the saved state in `buf` (`len` bytes, exactly
@@ -132,9 +156,14 @@ pub unsafe extern "C" fn shaketray_meter_restore(
     buf: *const u8,
     len: usize,
 ) -> shaketray_status {
-    run_on(sys, |e| {
-        running_meter(e, "restoring the meter")?;
-        let bytes = input_slice(buf, len, "buf")?;
-        e.restore_meter(bytes)
-    })
+    // SAFETY: the *handle* promise for `sys` (`run_on`'s contract) and the *array* promise
+    // for `buf` (`len` readable bytes, `input_slice`'s contract); the slice does not
+    // outlive the call.
+    unsafe {
+        run_on(sys, |e| {
+            running_meter(e, "restoring the meter")?;
+            let bytes = input_slice(buf, len, "buf")?;
+            e.restore_meter(bytes)
+        })
+    }
 }

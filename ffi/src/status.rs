@@ -60,7 +60,12 @@ pub unsafe extern "C" fn shaketray_last_error(
     len: usize,
     needed: *mut usize,
 ) -> shaketray_status {
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
+    // SAFETY: the *handle* promise for `sys` (not NULL here), which is `resolve`'s contract
+    // (only the message is read, a copy); the *output* promise for `needed`, written after
+    // the NULL and alignment checks; and the *array* promise for `buf` (`len` writable
+    // chars): it is not NULL and `len` > 0 where it is written, and n + 1 <= len chars are.
+    // The message is a copy in this frame, so the copy does not overlap `buf`.
+    let outcome = catch_unwind(AssertUnwindSafe(|| unsafe {
         let message = if sys.is_null() {
             thread_message()
         } else {
