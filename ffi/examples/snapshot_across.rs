@@ -15,7 +15,7 @@ use std::process::ExitCode;
 
 use shaketray_kernel::{Counts, Error, Params, PlacementOptions, System};
 
-// The capacities of the C ABI's small tiers (ffi/src/engine.rs), so that the snapshot
+// The capacities of the C ABI's small tiers (kernel/src/tiers.rs), so that the snapshot
 // bytes (which record the writer's capacity) are the same from every language.
 type Flat = System<2, 8192, 8192, 65_536>;
 type Line = System<1, 4096, 4096, 32_768>;

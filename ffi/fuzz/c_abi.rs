@@ -22,7 +22,7 @@ use shaketray::*;
 use shaketray_kernel::hash::Fnv1a;
 use shaketray_kernel::rng::SplitMix64;
 
-/// `head.magic` of a live handle and of a released one (`ffi/src/engine.rs`); the program
+/// `head.magic` of a live handle and of a released one (`ffi/src/tiers.rs`); the program
 /// overwrites or forges only this word of a handle, never its tier.
 const MAGIC: u64 = 0x5348_414b_4554_5259;
 const DEAD: u64 = 0x4445_4144_2d2d_4844;

@@ -39,7 +39,7 @@ pub(crate) fn run_free(f: impl FnOnce() -> Result<(), Failure>) -> Status {
 /// thread if `sys` is not a live handle).
 ///
 /// # Safety
-/// As [`engine::resolve`]: `sys` is NULL or points to readable memory of at least a
+/// As [`tiers::resolve`]: `sys` is NULL or points to readable memory of at least a
 /// `Head`, and nothing else uses the handle during the call (the header's rule of one
 /// thread per handle).
 pub(crate) unsafe fn run_on(
@@ -48,7 +48,7 @@ pub(crate) unsafe fn run_on(
 ) -> Status {
     // SAFETY: this function's contract is `resolve`'s, and the handle is ours alone for
     // the call, so the `&mut` it gives aliases nothing.
-    let engine = match unsafe { engine::resolve(sys as *mut Head) } {
+    let engine = match unsafe { tiers::resolve(sys as *mut Head) } {
         Ok(e) => e,
         Err(failure) => {
             record_thread(&failure);

@@ -6,26 +6,18 @@
 //! which concrete type the whole value is. The kernel `System` is valid when zeroed, so a
 //! handle is made by zeroing its memory (`alloc_zeroed` or the caller's memory) and
 //! writing only the head and the meter: the 28 MB tier never passes through the stack.
+//!
+//! Here: the head, the handle and [`Engine`], what the ABI does with a handle of any
+//! tier. [`crate::tiers`] pairs each tier with its handle type and places, resolves and
+//! releases handles; [`crate::meter`] is the per-dimension meter.
 
-use core::alloc::Layout;
-
-use shaketray_kernel::tiers::{FLAT_2D, HUGE_1D, HUGE_2D, LINE_1D};
 use shaketray_kernel::{
-    AgglutinationMeter, Clock, Counters, Counts, Error, ExplicitState, Params, PhaseTimes,
-    PlacementReport, Settings, Stopwatch, System, Tier,
+    Counters, Counts, Error, ExplicitState, Params, PhaseTimes, PlacementReport, Settings,
+    Stopwatch, System,
 };
 
-use crate::message::{fail, Failure, Message};
-
-/// `head.magic` of a live handle ("SHAKETRY" read as a little-endian u64 is not needed:
-/// any value unlikely in random memory does).
-pub(crate) const MAGIC: u64 = 0x5348_414b_4554_5259;
-/// `head.magic` of a handle released by `shaketray_free` (only visible for handles in
-/// caller memory; an allocated handle's memory is returned to the allocator).
-pub(crate) const DEAD: u64 = 0x4445_4144_2d2d_4844;
-
-/// Most L particles a 1D handle's agglutination meter holds (its reference offsets).
-pub(crate) use shaketray_kernel::tiers::METER_CAPACITY;
+use crate::message::{Failure, Message};
+use crate::meter::{Meter, Reading};
 
 /// The validated creation parameters, in kernel form, kept in the head.
 #[derive(Clone, Copy, Debug)]
@@ -100,206 +92,6 @@ pub(crate) struct Handle<
     sys: System<D, N, G, P>,
 }
 
-// The kernel's capacity tiers (`shaketray_kernel::tiers`, which the CLI uses too), each
-// with the handle's head and, in 1D, its meter.
-type Flat2 = Handle<
-    2,
-    { FLAT_2D.particles },
-    { FLAT_2D.cells },
-    { FLAT_2D.pairs },
-    NoMeter,
-    { FLAT_2D.cells },
->;
-type Huge2 = Handle<
-    2,
-    { HUGE_2D.particles },
-    { HUGE_2D.cells },
-    { HUGE_2D.pairs },
-    NoMeter,
-    { HUGE_2D.cells },
->;
-type Line1 = Handle<1, { LINE_1D.particles }, { LINE_1D.cells }, { LINE_1D.pairs }, LineMeter, 0>;
-type Huge1 = Handle<1, { HUGE_1D.particles }, { HUGE_1D.cells }, { HUGE_1D.pairs }, LineMeter, 0>;
-
-pub(crate) use shaketray_kernel::tiers::MAX_PARTICLES;
-
-/// `$body` with `$H` the handle type of `$tier`: the one place that pairs each tier with
-/// its type, which the table, the placement and the dispatch below all go through.
-macro_rules! for_tier {
-    ($tier:expr, $H:ident => $body:expr) => {
-        match $tier {
-            Tier::Flat2D => {
-                type $H = Flat2;
-                $body
-            }
-            Tier::Huge2D => {
-                type $H = Huge2;
-                $body
-            }
-            Tier::Line1D => {
-                type $H = Line1;
-                $body
-            }
-            Tier::Huge1D => {
-                type $H = Huge1;
-                $body
-            }
-        }
-    };
-}
-
-/// The tier a head's stored `tier` names, if any (a corrupt head may hold anything).
-fn tier_of(stored: u32) -> Option<&'static TierLayout> {
-    TIERS.iter().find(|t| t.tier as u32 == stored)
-}
-
-/// One capacity tier and the memory of its handle.
-pub(crate) struct TierLayout {
-    pub(crate) tier: Tier,
-    pub(crate) layout: Layout,
-}
-
-/// The memory of a handle of `tier`.
-const fn tier_layout(tier: Tier) -> TierLayout {
-    TierLayout {
-        tier,
-        layout: for_tier!(tier, H => Layout::new::<H>()),
-    }
-}
-
-/// In the order of `Tier::ALL` (the smallest first within each dimension).
-pub(crate) const TIERS: [TierLayout; 4] = {
-    let [a, b, c, d] = Tier::ALL;
-    [
-        tier_layout(a),
-        tier_layout(b),
-        tier_layout(c),
-        tier_layout(d),
-    ]
-};
-
-/// The smallest tier of `dimension` that holds `capacity` particles.
-pub(crate) fn pick_tier(dimension: u32, capacity: usize) -> Result<&'static TierLayout, Failure> {
-    if dimension != 1 && dimension != 2 {
-        return Err(fail!(
-            InvalidArgument,
-            "dimension = {dimension}: shaketray simulates 1D and 2D systems"
-        ));
-    }
-    Tier::smallest(dimension as usize, capacity)
-        .and_then(|tier| TIERS.iter().find(|t| t.tier == tier))
-        .ok_or_else(|| {
-            fail!(
-                CapacityExceeded,
-                "{capacity} particles requested, but the largest {dimension}D system holds \
-                 {MAX_PARTICLES}"
-            )
-        })
-}
-
-/// Write a fresh head and meter into zeroed memory of `tier.layout`.
-///
-/// # Safety
-/// `mem` is valid for writes of `tier.layout.size()` bytes, aligned to
-/// `tier.layout.align()`, and zeroed.
-pub(crate) unsafe fn place(
-    tier: &TierLayout,
-    mem: *mut u8,
-    owned: bool,
-    config: Config,
-) -> *mut Head {
-    let head = mem as *mut Head;
-    // SAFETY: the head is the first field of the #[repr(C)] handle, at offset 0, and the
-    // handle type `H` that `for_tier!` pairs with `tier.tier` is the one whose layout
-    // `tier.layout` is; so `mem` (writable and aligned for that layout, the caller's
-    // promise) is writable and aligned for both the head and `H`.
-    unsafe {
-        head.write(Head {
-            magic: MAGIC,
-            tier: tier.tier as u32,
-            owned,
-            poisoned: false,
-            config,
-            placement: PlacementReport::default(),
-            profile: Profile::default(),
-            error: Message::new(),
-        });
-        for_tier!(tier.tier, H => H::place_meter(mem));
-    }
-    head
-}
-
-/// The live handle at `head`, or why it is not one.
-///
-/// # Safety
-/// `head` is NULL or points to readable memory of at least a `Head` (a handle created by
-/// this library and not yet freed, for the result to be `Ok`), and nothing else uses the
-/// handle while the returned reference lives.
-pub(crate) unsafe fn resolve<'a>(head: *mut Head) -> Result<&'a mut dyn Engine, Failure> {
-    if head.is_null() {
-        return Err(fail!(NullPointer, "sys is NULL"));
-    }
-    if (head as usize) % core::mem::align_of::<Head>() != 0 {
-        return Err(fail!(
-            BadHandle,
-            "sys = {head:p} is not a shaketray handle (misaligned)"
-        ));
-    }
-    // SAFETY: `head` is non-NULL and aligned (checked above) and, by the caller's promise,
-    // readable as a `Head`; only its u64 and u32 fields are read, for which any bits are a
-    // value, so memory that is not a handle is refused below, not misread.
-    let (magic, stored) = unsafe { ((*head).magic, (*head).tier) };
-    match magic {
-        MAGIC => {}
-        DEAD => {
-            return Err(fail!(
-                BadHandle,
-                "sys = {head:p} was released by shaketray_free"
-            ))
-        }
-        _ => {
-            return Err(fail!(
-                BadHandle,
-                "sys = {head:p} is not a live shaketray handle"
-            ))
-        }
-    }
-    let Some(tier) = tier_of(stored) else {
-        return Err(fail!(
-            BadHandle,
-            "sys = {head:p} is not a live shaketray handle (tier {stored})"
-        ));
-    };
-    // SAFETY: a live magic and a known tier: by the caller's promise this is a handle that
-    // `place` made and `shaketray_free` has not released, so the memory is a whole `H`, the
-    // type `for_tier!` pairs with the tier `place` stored; the caller also promises that
-    // nothing else uses the handle while the returned reference lives.
-    Ok(for_tier!(tier.tier, H => unsafe { &mut *(head as *mut H) } as &mut dyn Engine))
-}
-
-/// Release a live handle: mark it dead and, if the library allocated it, free it.
-///
-/// # Safety
-/// `head` was accepted by [`resolve`] and is not used afterwards.
-pub(crate) unsafe fn release(head: *mut Head) {
-    // SAFETY: `resolve` accepted `head`: a live handle, whose head is valid to read and
-    // write (the caller's promise).
-    let (owned, tier) = unsafe {
-        let fields = ((*head).owned, (*head).tier);
-        (*head).magic = DEAD;
-        fields
-    };
-    if owned {
-        if let Some(tier) = tier_of(tier) {
-            // Every part of a handle is plain data: nothing to drop.
-            // SAFETY: `owned` is set only by `lifecycle::allocate`, which got `head` from
-            // `alloc_zeroed(tier.layout)` for the tier it stored, so this is that
-            // allocation with its layout; the caller uses `head` no more.
-            unsafe { std::alloc::dealloc(head as *mut u8, tier.layout) };
-        }
-    }
-}
-
 /// How a new state is made.
 pub(crate) enum Init<'a> {
     Random {
@@ -315,25 +107,6 @@ pub(crate) enum Init<'a> {
         positions: &'a [f64],
         velocities: &'a [f64],
         step: u64,
-    },
-}
-
-/// The 1D meter's answer.
-pub(crate) enum Reading {
-    /// A 2D system has no meter.
-    NotLine,
-    /// No state yet (or the last one failed to load).
-    NoState,
-    /// Fewer than two L particles: x_ave^L is undefined.
-    TooFew(usize),
-    /// More L particles than the meter holds.
-    TooMany(usize),
-    /// The L particles are not numbered along the line: particle `.0` is out of order.
-    LineOrder(usize),
-    Meter {
-        samples: u64,
-        mean_spacing: Option<f64>,
-        msd: Option<f64>,
     },
 }
 
@@ -384,7 +157,7 @@ impl<
     ///
     /// # Safety
     /// `mem` is aligned and valid for writes of a `Self`.
-    unsafe fn place_meter(mem: *mut u8) {
+    pub(crate) unsafe fn place_meter(mem: *mut u8) {
         let h = mem as *mut Self;
         // SAFETY: `mem` is writable and aligned for a `Self` (the caller's promise), so
         // for its `meter` field; `addr_of_mut!` makes no reference to the rest, which may
@@ -650,180 +423,5 @@ impl<
         self.meter = M::off();
         let cfg = self.head.config;
         self.meter.start(&self.sys, &cfg)
-    }
-}
-
-/// The per-dimension observer sampled after every step.
-pub(crate) trait Meter<const D: usize> {
-    fn off() -> Self;
-    /// Start over on a new state (and sample it if it lies in the window).
-    fn start<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &System<D, N, G, P>,
-        cfg: &Config,
-    ) -> Result<(), Error>;
-    /// Step `sys`, sampling the meter after every step when it runs.
-    fn step<const N: usize, const G: usize, const P: usize, C: Clock>(
-        &mut self,
-        sys: &mut System<D, N, G, P>,
-        steps: u64,
-        clock: &mut C,
-    ) -> Result<(), Error>;
-    fn reading(&self) -> Reading;
-    /// Bytes of the saved state (0 when no meter runs).
-    fn saved_size(&self) -> usize;
-    fn save(&self, buf: &mut [u8]) -> Result<usize, Error>;
-    /// Take over the saved state in `buf` if it continues `sys`; otherwise change nothing.
-    fn restore<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &System<D, N, G, P>,
-        buf: &[u8],
-    ) -> Result<(), Failure>;
-}
-
-/// 2D: no meter.
-pub(crate) struct NoMeter;
-
-impl Meter<2> for NoMeter {
-    fn off() -> Self {
-        NoMeter
-    }
-    fn start<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        _: &System<2, N, G, P>,
-        _: &Config,
-    ) -> Result<(), Error> {
-        Ok(())
-    }
-    fn step<const N: usize, const G: usize, const P: usize, C: Clock>(
-        &mut self,
-        sys: &mut System<2, N, G, P>,
-        steps: u64,
-        clock: &mut C,
-    ) -> Result<(), Error> {
-        sys.step_timed(steps, clock)
-    }
-    fn reading(&self) -> Reading {
-        Reading::NotLine
-    }
-    fn saved_size(&self) -> usize {
-        0
-    }
-    fn save(&self, _: &mut [u8]) -> Result<usize, Error> {
-        Err(Error::WrongDimension { needs: 1, have: 2 })
-    }
-    fn restore<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        _: &System<2, N, G, P>,
-        _: &[u8],
-    ) -> Result<(), Failure> {
-        Err(Error::WrongDimension { needs: 1, have: 2 }.into())
-    }
-}
-
-/// 1D: the kernel's `AgglutinationMeter` over [tau, T], when the state allows one.
-// The meter lives in the handle's memory; boxing it would allocate.
-#[allow(clippy::large_enum_variant)]
-pub(crate) enum LineMeter {
-    Off,
-    TooFew(usize),
-    TooMany(usize),
-    /// An explicit state whose L particles are out of line order (particle `.0`).
-    LineOrder(usize),
-    On(AgglutinationMeter<METER_CAPACITY>),
-}
-
-impl Meter<1> for LineMeter {
-    fn off() -> Self {
-        LineMeter::Off
-    }
-
-    fn start<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &System<1, N, G, P>,
-        cfg: &Config,
-    ) -> Result<(), Error> {
-        let large = sys.counts().large;
-        *self = if large < 2 {
-            LineMeter::TooFew(large)
-        } else if large > METER_CAPACITY {
-            LineMeter::TooMany(large)
-        } else if let Err(Error::LineOrder { index }) = sys.large_spacing() {
-            // x_ave^L (Eq. 8) is not defined for it; the state itself steps as any other.
-            LineMeter::LineOrder(index)
-        } else {
-            LineMeter::On(AgglutinationMeter::new(
-                cfg.settings.meter_start,
-                cfg.settings.meter_end,
-                sys.params().dt,
-            )?)
-        };
-        // The initial state, if it lies in the window.
-        match self {
-            LineMeter::On(m) => m.sample(sys),
-            _ => Ok(()),
-        }
-    }
-
-    fn step<const N: usize, const G: usize, const P: usize, C: Clock>(
-        &mut self,
-        sys: &mut System<1, N, G, P>,
-        steps: u64,
-        clock: &mut C,
-    ) -> Result<(), Error> {
-        match self {
-            LineMeter::On(m) => sys.step_with_meter(steps, m, clock),
-            _ => sys.step_timed(steps, clock),
-        }
-    }
-
-    fn reading(&self) -> Reading {
-        match self {
-            LineMeter::Off => Reading::NoState,
-            LineMeter::TooFew(n) => Reading::TooFew(*n),
-            LineMeter::TooMany(n) => Reading::TooMany(*n),
-            LineMeter::LineOrder(i) => Reading::LineOrder(*i),
-            LineMeter::On(m) => Reading::Meter {
-                samples: m.samples(),
-                mean_spacing: m.mean_spacing(),
-                msd: m.msd(),
-            },
-        }
-    }
-
-    fn saved_size(&self) -> usize {
-        match self {
-            LineMeter::On(m) => m.encoded_size(),
-            _ => 0,
-        }
-    }
-
-    fn save(&self, buf: &mut [u8]) -> Result<usize, Error> {
-        match self {
-            LineMeter::On(m) => m.encode(buf),
-            _ => Err(Error::NotReady),
-        }
-    }
-
-    fn restore<const N: usize, const G: usize, const P: usize>(
-        &mut self,
-        sys: &System<1, N, G, P>,
-        buf: &[u8],
-    ) -> Result<(), Failure> {
-        let LineMeter::On(now) = self else {
-            return Err(Error::NotReady.into());
-        };
-        let saved = AgglutinationMeter::<METER_CAPACITY>::decode(buf)?;
-        if saved.window_steps() != now.window_steps() {
-            let ((a, b), (c, d)) = (saved.window_steps(), now.window_steps());
-            return Err(fail!(
-                SnapshotIncompatible,
-                "the saved meter's window is steps {a}..={b}, this system's {c}..={d} \
-                 (another tau, T or dt)"
-            ));
-        }
-        saved.check_continues(sys)?;
-        *now = saved;
-        Ok(())
     }
 }

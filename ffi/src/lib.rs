@@ -9,7 +9,9 @@
 //! Here: the constants and the C types. The entry points, by concern: [`status`] (version,
 //! statuses, messages), [`params`], [`lifecycle`] (create, free, set a state, step),
 //! [`reads`], [`snapshots`]; every one goes through [`boundary`] (panic guard, argument
-//! checks, outputs); [`engine`] holds the handles' tiers and [`message`] the messages.
+//! checks, outputs); [`engine`] holds the handle and what the ABI does with it, [`tiers`]
+//! the handles' capacity tiers and memory, [`meter`] the 1D meter, and [`message`] the
+//! messages.
 //!
 //! Every entry point checks its arguments, runs inside `catch_unwind` and returns a
 //! [`shaketray_status`]; the detailed message of a failure is recorded on the handle (or,
@@ -31,6 +33,8 @@
 mod boundary;
 mod engine;
 mod message;
+mod meter;
+mod tiers;
 
 // The entry points, by concern, in the order the header lists them (cbindgen reads the
 // modules in the order they are declared here).
@@ -57,8 +61,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use shaketray_kernel::{Counts, Error, Params, PlacementOptions, Settings, SpeciesParams};
 
-use engine::{Config, Engine, Head, Init, Reading};
+use engine::{Config, Engine, Head, Init};
 use message::{fail, panic_failure, record_thread, thread_message, Failure};
+use meter::Reading;
 
 /// Major version of the library this header belongs to; `shaketray_version()` gives the
 /// version of the library loaded at run time ("MAJOR.MINOR.PATCH"). Within 0.x a new minor
@@ -98,7 +103,7 @@ const fn decimal(digits: &str) -> u32 {
 
 /// Largest number of particles a system can hold, in 1D and in 2D.
 pub const SHAKETRAY_MAX_PARTICLES: usize = 262_144;
-const _: () = assert!(SHAKETRAY_MAX_PARTICLES == engine::MAX_PARTICLES);
+const _: () = assert!(SHAKETRAY_MAX_PARTICLES == tiers::MAX_PARTICLES);
 
 /// Species code of a large, heavy particle (L) in species arrays and in `species[]`.
 pub const SHAKETRAY_SPECIES_LARGE: u8 = 0;

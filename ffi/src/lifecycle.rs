@@ -4,7 +4,7 @@ use super::*;
 
 /// Allocate an empty system for `cfg` holding `capacity` particles.
 pub(crate) fn allocate(cfg: Config, capacity: usize) -> Result<*mut Head, Failure> {
-    let tier = engine::pick_tier(cfg.dimension, capacity)?;
+    let tier = tiers::pick_tier(cfg.dimension, capacity)?;
     // SAFETY: the layout has a non-zero size (a handle holds a head).
     let mem = unsafe { std::alloc::alloc_zeroed(tier.layout) };
     if mem.is_null() {
@@ -17,7 +17,7 @@ pub(crate) fn allocate(cfg: Config, capacity: usize) -> Result<*mut Head, Failur
     }
     // SAFETY: `mem` is not NULL (checked above) and fresh from `alloc_zeroed` of the
     // tier's layout: writable, aligned and zeroed for it, as `place` needs.
-    Ok(unsafe { engine::place(tier, mem, true, cfg) })
+    Ok(unsafe { tiers::place(tier, mem, true, cfg) })
 }
 
 /// `given`: the caller gave the counts (`shaketray_*_random`), not area fractions.
@@ -120,7 +120,7 @@ pub unsafe extern "C" fn shaketray_system_size(
     run_free(|| {
         check_out(size, "size")?;
         check_out(align, "align")?;
-        let tier = engine::pick_tier(dimension, capacity)?;
+        let tier = tiers::pick_tier(dimension, capacity)?;
         // SAFETY: the *output* promise for `size` and `align`, which `check_out` found
         // non-NULL and aligned.
         unsafe {
@@ -184,7 +184,7 @@ pub unsafe extern "C" fn shaketray_init_in(
     // aligned), the *struct* promise for `params` (`read_params`'s contract) and the *array*
     // promise for `memory`: `memory_size` writable bytes, which (as documented) nothing else
     // uses until `shaketray_free`. `memory` is checked below to be non-NULL, aligned for the
-    // tier and at least its size, so once zeroed it is what `engine::place` needs.
+    // tier and at least its size, so once zeroed it is what `tiers::place` needs.
     run_free(|| unsafe {
         check_out(out, "out")?;
         out.write(core::ptr::null_mut());
@@ -192,7 +192,7 @@ pub unsafe extern "C" fn shaketray_init_in(
             return Err(fail!(NullPointer, "memory is NULL"));
         }
         let cfg = config_of(&read_params(params)?)?;
-        let tier = engine::pick_tier(cfg.dimension, capacity)?;
+        let tier = tiers::pick_tier(cfg.dimension, capacity)?;
         if (memory as usize) % tier.layout.align() != 0 {
             return Err(fail!(
                 InvalidArgument,
@@ -211,7 +211,7 @@ pub unsafe extern "C" fn shaketray_init_in(
         }
         let mem = memory as *mut u8;
         core::ptr::write_bytes(mem, 0, tier.layout.size());
-        let head = engine::place(tier, mem, false, cfg);
+        let head = tiers::place(tier, mem, false, cfg);
         out.write(head as *mut shaketray_system);
         Ok(())
     })
@@ -231,8 +231,8 @@ pub unsafe extern "C" fn shaketray_free(sys: *mut shaketray_system) -> shaketray
     // only a handle that `resolve` accepted, and the caller uses it no more (documented).
     run_free(|| unsafe {
         let head = sys as *mut Head;
-        engine::resolve(head)?;
-        engine::release(head);
+        tiers::resolve(head)?;
+        tiers::release(head);
         Ok(())
     })
 }

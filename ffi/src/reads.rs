@@ -21,7 +21,7 @@ pub(crate) fn running_meter(
         Reading::TooMany(n) => Err(fail!(
             CapacityExceeded,
             "{what}: the meter holds at most {} large particles, the system has {n}",
-            engine::METER_CAPACITY
+            meter::METER_CAPACITY
         )),
         Reading::LineOrder(i) => Err(fail!(
             NoValue,

@@ -69,7 +69,7 @@ pub unsafe extern "C" fn shaketray_last_error(
         let message = if sys.is_null() {
             thread_message()
         } else {
-            match engine::resolve(sys as *mut Head) {
+            match tiers::resolve(sys as *mut Head) {
                 Ok(e) => e.head().error,
                 Err(f) => return f.status,
             }
