@@ -11,7 +11,9 @@
 # the script can be stopped at any time and run again to continue (SIGTERM, as a batch
 # scheduler sends it, also saves the points in flight: docs/cluster.md). Each grid runs as
 # four interleaved shards (indices 0, 2, 1, 3 mod 4), the two figures taking turns, so a
-# partial run already covers both maps at a quarter, then half, of the resolution.
+# partial run already covers both maps at a quarter, then half, of the resolution. The
+# seed replicates run after the first quarter of both maps: they say how far a single
+# seed can be trusted, before the maps are refined.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT_ROOT=${OUT_ROOT:-docs/data}
@@ -46,11 +48,10 @@ shard() { # K, NAME, then sweep arguments
         --out "$OUT_ROOT/$name"
 }
 
-# The two figures take turns shard by shard, so that both maps fill in together.
-for k in 1 3 2 4; do
-    shard "$k" fig2-w40-t200 --grid fig2
-    shard "$k" fig3-w40-t200 --grid fig3
-done
+# The two figures take turns shard by shard, so that both maps fill in together: first a
+# quarter of each, then the seed replicates (below), then the other three quarters.
+shard 1 fig2-w40-t200 --grid fig2
+shard 1 fig3-w40-t200 --grid fig3
 
 # Four seeds at the Fig. 1 states and at the corners of the regions of MODEL.md section 7:
 # (a) rho_L <= 0.1 or rho_S <= 0.1; (b) rho_L >= 0.15, rho_S >= 0.45; (c) rho_L + rho_S
@@ -72,4 +73,9 @@ done
 echo "== replicates-w40-t200 ($(date -u +%FT%TZ))"
 "$SHAKETRAY" sweep "${points[@]}" --w 40 --t-end 200 --jobs "$JOBS" \
     --out "$OUT_ROOT/replicates-w40-t200"
+
+for k in 3 2 4; do
+    shard "$k" fig2-w40-t200 --grid fig2
+    shard "$k" fig3-w40-t200 --grid fig3
+done
 echo "== done ($(date -u +%FT%TZ))"
