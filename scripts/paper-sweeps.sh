@@ -25,7 +25,7 @@ fi
 
 # `publish`: copy the finished points of sweeps run elsewhere (OUT_ROOT) into docs/data/
 # (sweep.json, points/, results.csv; no timing or checkpoint files) and redraw the maps
-# in docs/img/.
+# and the replicates' seed scatter in docs/img/.
 if [[ ${1:-} == publish ]]; then
     for name in fig2-w40-t200 fig3-w40-t200 replicates-w40-t200; do
         [[ -f $OUT_ROOT/$name/sweep.json ]] || continue
@@ -37,6 +37,8 @@ if [[ ${1:-} == publish ]]; then
         --regions --format png --out docs/img/fig2-w40-t200
     [[ -d docs/data/fig3-w40-t200 ]] && "$SHAKETRAY" plot map docs/data/fig3-w40-t200 \
         --format png --out docs/img/fig3-w40-t200
+    [[ -d docs/data/replicates-w40-t200 ]] && "$SHAKETRAY" plot replicates \
+        docs/data/replicates-w40-t200 --format png --out docs/img/replicates-w40-t200
     exit 0
 fi
 

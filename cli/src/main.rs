@@ -6,7 +6,8 @@
 //! - `sweep`: a grid of runs (the paper's Figs. 1, 2, 3, 6 or any grid), in parallel,
 //!   resumable, shardable across machines.
 //! - `merge`: put the points of sharded sweeps run elsewhere into one folder.
-//! - `plot`: heat maps of a sweep, Phi(t) curves with snapshots.
+//! - `plot`: heat maps of a sweep, Phi(t) curves with snapshots, the seed scatter of
+//!   replicates.
 //! - `paper`: every figure of the paper into one folder.
 //! - `export`: a state as a LAMMPS data file (`run --from-lammps` reads one back).
 //! - `completions`, `man`: shell completions and manual pages.
@@ -27,9 +28,11 @@ mod paper;
 mod plot;
 mod point;
 mod progress;
+mod replicates;
 mod resume;
 mod run;
 mod run_writer;
+mod scatter;
 mod schedule;
 mod series;
 mod setup;
@@ -143,6 +146,9 @@ enum PlotCommand {
     Series(series::SeriesArgs),
     /// The final states of a sweep run with --save-states, side by side (Fig. 1).
     States(maps::StatesArgs),
+    /// Phi_av of every seed of a sweep with a replicate axis, one row per state, with the
+    /// seeds' mean and the paper's value in its regions.
+    Replicates(replicates::ReplicatesArgs),
     /// movie.gif (and movie.mp4 with ffmpeg) of a run with --dump lammps, one frame per dump.
     Movie(MovieArgs),
 }
@@ -171,6 +177,7 @@ fn main() -> ExitCode {
             PlotCommand::Map(a) => maps::map_command(&a),
             PlotCommand::Series(a) => series::series_command(&a),
             PlotCommand::States(a) => maps::states_command(&a),
+            PlotCommand::Replicates(a) => replicates::replicates_command(&a),
             PlotCommand::Movie(a) => movie(&a),
         },
         Command::Paper(a) => paper::command(&a),

@@ -52,39 +52,68 @@ pub struct MapArgs {
     pub regions: bool,
 }
 
-/// A region of the paper's Fig. 2 (MODEL.md section 7): label, what the paper reports there,
-/// outline colour, and the test on (rho_L, rho_S).
-type Region = (
-    &'static str,
-    &'static str,
-    (u8, u8, u8),
-    fn(f64, f64) -> bool,
-);
+/// A region of the paper's Fig. 2 (MODEL.md section 7).
+pub struct PaperRegion {
+    /// "(a)".
+    pub label: &'static str,
+    /// What the paper reports there.
+    pub paper: &'static str,
+    /// The paper's Phi_av there (its "Phi_av ~ ...").
+    pub expected: f64,
+    /// Outline and label colour.
+    pub colour: (u8, u8, u8),
+    /// The test on (rho_L, rho_S).
+    pub inside: fn(f64, f64) -> bool,
+}
 
 /// The paper's four regions of Fig. 2. scripts/regions.py states the same four, to
 /// tabulate a sweep's results.csv against them.
-const PAPER_REGIONS: [Region; 4] = {
+pub const PAPER_REGIONS: [PaperRegion; 4] = {
     const E: f64 = 1e-9;
     [
-        ("(a)", "no stripes, Φ_av ≈ 0", (255, 127, 14), |l, s| {
-            l <= 0.1 + E || s <= 0.1 + E
-        }),
-        (
-            "(b)",
-            "perpendicular, Φ_av ≈ -1",
-            (214, 39, 40),
-            |l, s| l >= 0.15 - E && s >= 0.45 - E,
-        ),
-        ("(c)", "parallel, Φ_av ≈ +1", (227, 119, 194), |l, s| {
-            l + s <= 0.55 + E
-                && (0.15 - E..=0.40 + E).contains(&l)
-                && (0.15 - E..=0.35 + E).contains(&s)
-        }),
-        ("(d)", "crossed, Φ_av ≈ 0", (23, 190, 207), |l, s| {
-            (0.55 - E..=0.85 + E).contains(&(l + s)) && (0.20 - E..=0.40 + E).contains(&s)
-        }),
+        PaperRegion {
+            label: "(a)",
+            paper: "no stripes, Φ_av ≈ 0",
+            expected: 0.0,
+            colour: (255, 127, 14),
+            inside: |l, s| l <= 0.1 + E || s <= 0.1 + E,
+        },
+        PaperRegion {
+            label: "(b)",
+            paper: "perpendicular, Φ_av ≈ -1",
+            expected: -1.0,
+            colour: (214, 39, 40),
+            inside: |l, s| l >= 0.15 - E && s >= 0.45 - E,
+        },
+        PaperRegion {
+            label: "(c)",
+            paper: "parallel, Φ_av ≈ +1",
+            expected: 1.0,
+            colour: (227, 119, 194),
+            inside: |l, s| {
+                l + s <= 0.55 + E
+                    && (0.15 - E..=0.40 + E).contains(&l)
+                    && (0.15 - E..=0.35 + E).contains(&s)
+            },
+        },
+        PaperRegion {
+            label: "(d)",
+            paper: "crossed, Φ_av ≈ 0",
+            expected: 0.0,
+            colour: (23, 190, 207),
+            inside: |l, s| {
+                (0.55 - E..=0.85 + E).contains(&(l + s)) && (0.20 - E..=0.40 + E).contains(&s)
+            },
+        },
     ]
 };
+
+/// The paper's regions that hold (rho_L, rho_S), in order ((c) and (d) share a diagonal).
+pub fn regions_of(rho_l: f64, rho_s: f64) -> impl Iterator<Item = &'static PaperRegion> {
+    PAPER_REGIONS
+        .iter()
+        .filter(move |r| (r.inside)(rho_l, rho_s))
+}
 
 /// The outlines of the paper's regions on a map with axes x = rho_l, y = rho_s: every grid
 /// cell inside each (the grid's own points only: `--max-rho-sum` cells stay out).
@@ -102,10 +131,10 @@ fn paper_outlines(
     }
     Ok(PAPER_REGIONS
         .iter()
-        .map(|(label, paper, colour, inside)| {
+        .map(|r| {
             let mut cells: Vec<(usize, usize)> = points
                 .iter()
-                .filter(|p| inside(p[dims.0], p[dims.1]))
+                .filter(|p| (r.inside)(p[dims.0], p[dims.1]))
                 .filter_map(|p| {
                     let i = xa.values.iter().position(|v| *v == p[dims.0])?;
                     let j = ya.values.iter().position(|v| *v == p[dims.1])?;
@@ -115,9 +144,9 @@ fn paper_outlines(
             cells.sort_unstable();
             cells.dedup();
             Outline {
-                label: label.to_string(),
-                legend: format!("{label} {paper}"),
-                colour: *colour,
+                label: r.label.to_string(),
+                legend: format!("{} {}", r.label, r.paper),
+                colour: r.colour,
                 cells,
             }
         })

@@ -2,8 +2,8 @@
 //! snapshot panels. Every figure is drawn by one routine onto any plotters backend, and
 //! saved as PNG (bitmap backend + the `png` encoder) and/or SVG.
 //!
-//! The heat maps are drawn in [`crate::heat_map`]; the font, greys and number formats
-//! every figure shares are in [`crate::style`].
+//! The heat maps are drawn in [`crate::heat_map`], the seed scatter in [`crate::scatter`];
+//! the font, greys and number formats every figure shares are in [`crate::style`].
 
 use std::path::{Path, PathBuf};
 
@@ -16,6 +16,7 @@ use crate::events::Particle;
 use crate::failure::Failure;
 use crate::files::write_atomic;
 use crate::heat_map::{draw_heat_map, HeatMap};
+use crate::scatter::{draw_strips, Strips};
 use crate::style::{fmt_num, font, plot_err, GREY};
 
 /// Output formats of a figure.
@@ -63,6 +64,8 @@ pub enum Figure {
     },
     HeatMap(HeatMap),
     Series(Series),
+    /// Rows of dots (the seeds of a replicate sweep).
+    Strips(Strips),
 }
 
 impl Figure {
@@ -77,6 +80,7 @@ impl Figure {
                 (440 * *columns as u32, 510 * rows + 40)
             }
             Figure::HeatMap(_) => (780, 640),
+            Figure::Strips(s) => s.size(),
             Figure::Series(s) if s.snapshots.is_empty() => (820, 480),
             // 1D snapshots are strips, one under the other.
             Figure::Series(s) if s.snapshots[0].1.dimension == 1 => {
@@ -111,6 +115,7 @@ impl Figure {
             }
             Figure::HeatMap(h) => draw_heat_map(area, h),
             Figure::Series(s) => draw_series(area, s),
+            Figure::Strips(s) => draw_strips(area, s),
         }
     }
 

@@ -55,11 +55,13 @@ pub fn fmt_t(t: f64) -> String {
     fmt_num((t * 1000.0).round() / 1000.0)
 }
 
-/// For tests of the font: the pixel width of a text (0 when no glyphs render).
-#[cfg(test)]
-pub fn text_width(text: &str) -> i32 {
-    let ((x0, _), (x1, _)) = font(20.0).font.layout_box(text).expect("layout");
-    x1 - x0
+/// The pixel width of a text in [`font`] of `size` (0 when no glyphs render), to size the
+/// label areas that hold it.
+pub fn text_width(text: &str, size: f64) -> i32 {
+    font(size)
+        .font
+        .layout_box(text)
+        .map_or(0, |((x0, _), (x1, _))| x1 - x0)
 }
 
 #[cfg(test)]
@@ -68,7 +70,7 @@ mod tests {
 
     #[test]
     fn shipped_font_renders_text() {
-        assert!(text_width("Phi_av ρ_L μ") > 50);
+        assert!(text_width("Phi_av ρ_L μ", 20.0) > 50);
     }
 
     #[test]
