@@ -121,17 +121,18 @@ pub fn group_states(replicate: usize, points: &[(Vec<f64>, Seed)]) -> Vec<State>
 
 /// What a state's row says beside it: mean and spread, and what is missing.
 fn remark(s: &State) -> String {
+    let (ok, n) = (s.phis().len(), s.seeds.len());
+    let failed = s.count(|x| *x == Seed::Failed);
     let mut out = match (s.mean(), s.sd()) {
         (Some(m), Some(sd)) => format!("mean {m:+.2}, sd {sd:.2}"),
         (Some(m), None) => format!("{m:+.2}"),
-        (None, _) => "no seed finished".into(),
+        (None, _) => format!("none of {n} seeds finished"),
     };
-    let (ok, failed) = (s.phis().len(), s.count(|x| *x == Seed::Failed));
-    if ok < s.seeds.len() {
-        out.push_str(&format!(" · {ok} of {} seeds", s.seeds.len()));
-        if failed > 0 {
-            out.push_str(&format!(", {failed} failed"));
-        }
+    if ok > 0 && ok < n {
+        out.push_str(&format!(" · {ok} of {n} seeds"));
+    }
+    if failed > 0 {
+        out.push_str(&format!(", {failed} failed"));
     }
     out
 }
@@ -317,7 +318,12 @@ mod tests {
             seeds: vec![(1.0, Seed::Missing)],
         };
         assert_eq!(none.mean(), None);
-        assert_eq!(remark(&none), "no seed finished · 0 of 1 seeds");
+        assert_eq!(remark(&none), "none of 1 seeds finished");
+        let broken = State {
+            values: vec![],
+            seeds: vec![(1.0, Seed::Failed), (2.0, Seed::Missing)],
+        };
+        assert_eq!(remark(&broken), "none of 2 seeds finished, 1 failed");
     }
 
     #[test]
