@@ -581,7 +581,7 @@ shaketray_status shaketray_counts_for_area_fractions(const struct shaketray_para
  * The bytes and alignment that `shaketray_init_in` needs for a system of `dimension`
  * (1 or 2) holding up to `capacity` particles. Capacity comes in fixed tiers (2D: 8192,
  * 262144; 1D: 4096, 262144): the smallest that fits is used, and the size is that of the
- * tier (in this version about 1.2 MB for 2D up to 8192 particles and 37 MB up to 262144;
+ * tier (in this version about 1.2 MB for 2D up to 8192 particles and 38 MB up to 262144;
  * 0.5 MB and 29 MB in 1D).
  *
  * Returns `SHAKETRAY_STATUS_OK`, `SHAKETRAY_STATUS_NULL_POINTER`,
