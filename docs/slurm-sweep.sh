@@ -32,6 +32,8 @@ srun --cpus-per-task="$SLURM_CPUS_PER_TASK" "${SHAKETRAY_BIN:-shaketray}" sweep 
     --shard "$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT" --quiet || rc=$?
 if [ "$rc" -eq 143 ] && [ -z "$cancelled" ]; then
     echo "requeueing task $SLURM_ARRAY_TASK_ID: its points continue from their checkpoints"
-    scontrol requeue "$SLURM_JOB_ID"
+    # This task only: one task's SLURM_JOB_ID is the array's own ID, and requeueing that ID
+    # requeues every task of the array, killing the others mid-point.
+    scontrol requeue "${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}"
 fi
 exit "$rc"
