@@ -7,6 +7,8 @@
 #   2. `scancel --signal=TERM` mid-point (what --signal=TERM@120 does before a time limit):
 #      every point in flight saves a checkpoint, the script requeues its task, and the
 #      requeued task resumes those points (its log says so) and ends byte-identical;
+#   2b. the same signal to the one task that runs under the array's own job ID: it
+#      requeues itself alone, and the other task runs through, never stopped;
 #   3. docs/cluster.md's GNU parallel lines (shared folder; shard folders and `merge`), on
 #      this host as the one "ssh login" (':').
 # The daemons are stopped on exit, also on failure, by the PIDs this script started.
@@ -233,6 +235,35 @@ restarts=$(scontrol -o show job "$J" | grep -o 'Restarts=[0-9]*' | paste -sd' ')
 note "array $J: both tasks requeued themselves once; the $stops points in flight resumed from the checkpoints SIGTERM saved; done in $(($(date +%s) - t)) s, byte-identical to the uninterrupted sweep"
 echo "--- the log of task 1:"
 sed 's/^/    /' "$T/logs/cut-$J-1.out"
+
+# --- 2b. stop only the task that runs under the array's own job ID -------------------------
+# One task of an array has the array's ID as its SLURM_JOB_ID, and requeueing that ID
+# requeues every task of the array. Stopping just that task must requeue it alone: the
+# other task finishes undisturbed, never stopped and never restarted.
+t=$(date +%s)
+J=$(submit "$LONG --checkpoint-every-steps 20000" "$T/one" one)
+t0=$(date +%s)
+until [ "$(find "$T/one/checkpoints" -name checkpoint.bin 2>/dev/null | wc -l)" -ge 2 ]; do
+    [ $(($(date +%s) - t0)) -lt 120 ] || fail "array $J: the two tasks never were inside a point together"
+    sleep 0.05
+done
+own=$(scontrol -o show job "$J" | grep "^JobId=$J " | grep -o 'ArrayTaskId=[0-9]*' | cut -d= -f2)
+case $own in 1 | 2) ;; *) fail "array $J: no task runs as job $J: $(scontrol -o show job "$J")" ;; esac
+other=$((3 - own))
+scancel --signal=TERM "${J}_${own}"
+note "array $J: task $own runs as job $J itself; scancel --signal=TERM ${J}_${own} only"
+wait_array "$J" 180
+all_completed "$J"
+same_results "$T/local-long" "$T/one"
+grep -q "^requeueing task $own" "$T/logs/one-$J-$own.out" \
+    || fail "array $J: task $own did not requeue itself:$(cat "$T/logs/one-$J-$own.out")"
+if grep -q "^stopped:\|^requeueing\|^resuming" "$T/logs/one-$J-$other.out"; then
+    fail "array $J: task $other was stopped with task $own:$(cat "$T/logs/one-$J-$other.out")"
+fi
+restarts() { scontrol -o show job "$J" | grep "ArrayTaskId=$1 " | grep -o 'Restarts=[0-9]*'; }
+[ "$(restarts "$own") $(restarts "$other")" = "Restarts=1 Restarts=0" ] \
+    || fail "array $J: task $own should restart once and task $other never: $(restarts "$own"), $(restarts "$other")"
+note "array $J: task $own requeued itself alone; task $other ran through; done in $(($(date +%s) - t)) s, byte-identical"
 
 # --- 3. GNU parallel, docs/cluster.md's lines with this host as the one login -----------
 t=$(date +%s)
