@@ -144,6 +144,14 @@ pub(crate) trait Engine {
     fn restore_meter(&mut self, buf: &[u8]) -> Result<(), Failure>;
 }
 
+/// `flat` (a multiple of D values) as D-vectors.
+fn as_points<const D: usize>(flat: &[f64]) -> &[[f64; D]] {
+    debug_assert_eq!(flat.len() % D, 0);
+    // SAFETY: [f64; D] has the size D * 8 and the alignment of f64; the slice covers
+    // exactly the first len / D * D values of `flat`.
+    unsafe { core::slice::from_raw_parts(flat.as_ptr() as *const [f64; D], flat.len() / D) }
+}
+
 impl<
         const D: usize,
         const N: usize,
@@ -164,25 +172,7 @@ impl<
         // still be only zeroed bytes.
         unsafe { core::ptr::addr_of_mut!((*h).meter).write(M::off()) };
     }
-}
 
-/// `flat` (a multiple of D values) as D-vectors.
-fn as_points<const D: usize>(flat: &[f64]) -> &[[f64; D]] {
-    debug_assert_eq!(flat.len() % D, 0);
-    // SAFETY: [f64; D] has the size D * 8 and the alignment of f64; the slice covers
-    // exactly the first len / D * D values of `flat`.
-    unsafe { core::slice::from_raw_parts(flat.as_ptr() as *const [f64; D], flat.len() / D) }
-}
-
-impl<
-        const D: usize,
-        const N: usize,
-        const G: usize,
-        const P: usize,
-        M: Meter<D>,
-        const S: usize,
-    > Handle<D, N, G, P, M, S>
-{
     /// Set the state as `Init` says, with the handle's settings, and start the meter.
     fn build_state(&mut self, init: &Init<'_>) -> Result<(), Error> {
         let cfg = self.head.config;
