@@ -340,8 +340,9 @@ typedef struct shaketray_params {
      */
     double placement_tolerance;
     /**
-     * Relaxation iterations the random placement tries before
-     * `SHAKETRAY_STATUS_PLACEMENT_FAILED` (default 100000).
+     * Relaxation iterations of one pass of the random placement (default 100000); it
+     * makes up to 6 passes, each growing the jammed packing again, before
+     * `SHAKETRAY_STATUS_PLACEMENT_FAILED`.
      */
     uint32_t placement_max_iterations;
 } shaketray_params;

@@ -325,8 +325,9 @@ pub struct shaketray_params {
     /// Largest overlap the random placement leaves, as a fraction of the pair's smaller
     /// diameter (> 0, default 0.01).
     pub placement_tolerance: f64,
-    /// Relaxation iterations the random placement tries before
-    /// `SHAKETRAY_STATUS_PLACEMENT_FAILED` (default 100000).
+    /// Relaxation iterations of one pass of the random placement (default 100000); it
+    /// makes up to 6 passes, each growing the jammed packing again, before
+    /// `SHAKETRAY_STATUS_PLACEMENT_FAILED`.
     pub placement_max_iterations: u32,
 }
 

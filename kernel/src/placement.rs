@@ -241,7 +241,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// Relax the random start; where a direct quench jams above the tolerance (dense,
     /// nearly monodisperse mixtures), shrink the particles and grow them back in small
     /// steps, relaxing at each size: slow growth lets the packing order locally and reach
-    /// densities a quench cannot. The total iteration budget is `max_iterations`.
+    /// densities a quench cannot. Where that growth jams too, it is repeated from the
+    /// jammed packing, up to [`PlacementOptions::PASSES`] times in all; each pass has a budget of
+    /// `max_iterations`, the direct quench being part of the first.
     fn relax_with_inflation(
         &mut self,
         rng: &mut SplitMix64,
@@ -256,10 +258,54 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
             Err(Error::PlacementFailed { iterations, .. }) => used += iterations,
             Err(e) => return Err(e),
         }
+        let mut total = used;
         let mut last_failure = Error::PlacementFailed {
             max_overlap: f64::INFINITY,
             tolerance,
             iterations: used,
+        };
+        for _pass in 0..PlacementOptions::PASSES {
+            match self.grow(rng, tolerance, max_move, max_iterations, used) {
+                Ok(report) => {
+                    return Ok(PlacementReport {
+                        iterations: total + report.iterations,
+                        ..report
+                    })
+                }
+                Err(Error::PlacementFailed {
+                    max_overlap,
+                    iterations,
+                    ..
+                }) => {
+                    total += iterations;
+                    last_failure = Error::PlacementFailed {
+                        max_overlap,
+                        tolerance,
+                        iterations: total,
+                    };
+                }
+                Err(e) => return Err(e),
+            }
+            used = 0;
+        }
+        Err(last_failure)
+    }
+
+    /// One pass of the inflation schedule, with `max_iterations - used` iterations; the
+    /// report and the failure count the iterations of this pass only.
+    fn grow(
+        &mut self,
+        rng: &mut SplitMix64,
+        tolerance: f64,
+        max_move: f64,
+        max_iterations: u32,
+        mut used: u32,
+    ) -> Result<PlacementReport, Error> {
+        let start = used;
+        let mut last_failure = Error::PlacementFailed {
+            max_overlap: f64::INFINITY,
+            tolerance,
+            iterations: 0,
         };
         for stage in 0..=INFLATION_STAGES {
             let scale =
@@ -285,7 +331,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                     used += report.iterations;
                     if stage == INFLATION_STAGES {
                         return Ok(PlacementReport {
-                            iterations: used,
+                            iterations: used - start,
                             ..report
                         });
                     }
@@ -299,7 +345,7 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                     last_failure = Error::PlacementFailed {
                         max_overlap,
                         tolerance,
-                        iterations: used,
+                        iterations: used - start,
                     };
                 }
                 Err(e) => return Err(e),

@@ -16,8 +16,20 @@ pub struct PlacementOptions {
     /// diameter (MODEL.md: 1%, i.e. 5e-3 cm for pairs with an S particle, 1e-2 cm for L-L
     /// pairs).
     pub tolerance_fraction: f64,
-    /// Relaxation iterations before giving up.
+    /// Relaxation iterations of one pass (see [`PlacementOptions::PASSES`]).
     pub max_iterations: u32,
+}
+
+impl PlacementOptions {
+    /// Passes the placement makes before it gives up, each with `max_iterations`
+    /// iterations. The first is a direct quench and, where that jams, a slow growth of the
+    /// particles from 92% of their size; each later pass repeats the growth from the
+    /// jammed packing. A placement that succeeds in a pass is the one it would be with
+    /// fewer passes, so the passes after the first change only what used to fail. Near
+    /// rho_L + rho_S = 0.85 with few S particles (the grid's (0.80, 0.05) and (0.75,
+    /// 0.10)), one pass jammed just above the tolerance (overlap 0.0108-0.0109) for 46 of
+    /// 400 seeds at W = 20, and 6 passes placed all 400.
+    pub const PASSES: u32 = 6;
 }
 
 impl Default for PlacementOptions {

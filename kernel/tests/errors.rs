@@ -62,7 +62,12 @@ fn unreachable_density_is_a_clear_error() {
         ..PlacementOptions::default()
     };
     let err = sys.init_random(&small, counts, 1, &options).unwrap_err();
-    assert!(matches!(err, Error::PlacementFailed { .. }), "{err:?}");
+    // Every pass spends its whole budget before the placement gives up.
+    let spent = PlacementOptions::PASSES * options.max_iterations;
+    assert!(
+        matches!(err, Error::PlacementFailed { iterations, .. } if iterations == spent),
+        "{err:?}"
+    );
     assert!(err.to_string().contains("largest overlap"), "{err}");
     assert!(
         !sys.is_ready() && sys.is_empty(),
@@ -99,34 +104,61 @@ fn placement_meets_the_tolerance_at_the_densest_grid_points() {
             report.max_overlap_fraction <= 0.01,
             "({rl}, {rs}): {report:?}"
         );
-        // Check every pair directly, not through the kernel's own neighbour list.
-        let n = sys.len();
-        let mut worst: f64 = 0.0;
-        for i in 0..n {
-            for j in i + 1..n {
-                let (a, b) = (sys.position(i).unwrap(), sys.position(j).unwrap());
-                let mut d2 = 0.0;
-                for k in 0..2 {
-                    let mut d = (a[k] - b[k]).abs();
-                    d = d.min(20.0 - d);
-                    d2 += d * d;
-                }
-                let (di, dj) = (
-                    p.species[sys.species(i).unwrap().index()].diameter,
-                    p.species[sys.species(j).unwrap().index()].diameter,
-                );
-                let reach = 0.5 * (di + dj);
-                // Overlap relative to the pair's smaller diameter.
-                worst = worst.max((reach - d2.sqrt()) / di.min(dj));
-            }
-        }
+        let worst = worst_relative_overlap(&sys, &p);
         assert!(
             worst <= 0.01 + 1e-12,
             "({rl}, {rs}): worst relative overlap {worst}"
         );
-
         assert!(sys.velocities().iter().all(|v| *v == [0.0, 0.0]));
     }
+}
+
+#[test]
+fn placement_grows_a_jammed_packing_again() {
+    // (0.80, 0.05) at W = 10: with this seed the first pass jams at an overlap just above
+    // the tolerance (the placement used to fail here); a later pass places it.
+    let mut p = Params::paper_2d();
+    p.box_size = 10.0;
+    let counts = p.counts_for_area_fractions(0.80, 0.05).unwrap();
+    let options = PlacementOptions::default();
+    let mut sys = common::Paper2D::new_boxed();
+    let report = sys
+        .init_random(&p, counts, 515792251993765050, &options)
+        .unwrap();
+    assert!(
+        report.iterations > options.max_iterations,
+        "placed in the first pass, so this tests nothing: {report:?}"
+    );
+    assert!(report.max_overlap_fraction <= 0.01, "{report:?}");
+    let worst = worst_relative_overlap(&sys, &p);
+    assert!(worst <= 0.01 + 1e-12, "worst relative overlap {worst}");
+    assert!(sys.is_ready());
+}
+
+/// The largest pair overlap relative to the pair's smaller diameter, from every pair
+/// directly, not through the kernel's own neighbour list.
+fn worst_relative_overlap(sys: &common::Paper2D, p: &Params) -> f64 {
+    let w = p.box_size;
+    let n = sys.len();
+    let mut worst: f64 = 0.0;
+    for i in 0..n {
+        for j in i + 1..n {
+            let (a, b) = (sys.position(i).unwrap(), sys.position(j).unwrap());
+            let mut d2 = 0.0;
+            for k in 0..2 {
+                let mut d = (a[k] - b[k]).abs();
+                d = d.min(w - d);
+                d2 += d * d;
+            }
+            let (di, dj) = (
+                p.species[sys.species(i).unwrap().index()].diameter,
+                p.species[sys.species(j).unwrap().index()].diameter,
+            );
+            let reach = 0.5 * (di + dj);
+            worst = worst.max((reach - d2.sqrt()) / di.min(dj));
+        }
+    }
+    worst
 }
 
 #[test]
