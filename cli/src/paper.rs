@@ -232,6 +232,7 @@ pub fn command(a: &PaperArgs) -> Result<(), Failure> {
                 // A killed `paper` run continues its points in flight too.
                 checkpoint_every: Some(std::time::Duration::from_secs(60)),
                 checkpoint_every_steps: None,
+                retry_errors: false,
             },
         )?;
         let mut files = Vec::new();

@@ -42,8 +42,12 @@ pub fn point_path(dir: &Path, key: &str) -> PathBuf {
     dir.join("points").join(format!("{key}.json"))
 }
 
-pub fn is_finished(dir: &Path, key: &str) -> bool {
-    read_json::<PointResult>(&point_path(dir, key)).is_ok()
+/// The status of a finished point (`ok`, `does_not_fit`, `error`); None if it has not
+/// finished (no readable point file).
+pub fn finished_status(dir: &Path, key: &str) -> Option<String> {
+    read_json::<PointResult>(&point_path(dir, key))
+        .ok()
+        .map(|p| p.status)
 }
 
 /// The folder of a running point's checkpoint.

@@ -34,7 +34,7 @@ use crate::grid::{
     Preset,
 };
 use crate::point::{
-    checkpoint_dir, is_finished, point_path, remove_checkpoint, run_point, PointResult,
+    checkpoint_dir, finished_status, point_path, remove_checkpoint, run_point, PointResult,
 };
 use crate::progress::{clock, Style};
 use crate::setup::Setup;
@@ -87,6 +87,10 @@ pub struct SweepArgs {
     /// stderr
     #[arg(long)]
     pub json: bool,
+    /// Run again the points that stopped with a kernel error (status `error`), not only
+    /// the unfinished ones: after an upgrade that fixes what stopped them
+    #[arg(long)]
+    pub retry_errors: bool,
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), Failure> {
@@ -110,6 +114,8 @@ pub struct SweepOptions {
     pub checkpoint_every: Option<Duration>,
     /// Also at the first event boundary this many steps after a point's previous one.
     pub checkpoint_every_steps: Option<u64>,
+    /// Run the points recorded with status `error` again.
+    pub retry_errors: bool,
 }
 
 /// What a sweep run did.
@@ -206,6 +212,7 @@ pub fn command(a: &SweepArgs) -> Result<(), Failure> {
         checkpoint_every: (a.checkpoint_every > 0.0)
             .then(|| Duration::from_secs_f64(a.checkpoint_every)),
         checkpoint_every_steps: a.checkpoint_every_steps,
+        retry_errors: a.retry_errors,
     };
     crate::stop::install()?;
     let r = execute(&spec, &base, &a.out, &opt)?;
@@ -232,7 +239,7 @@ pub fn command(a: &SweepArgs) -> Result<(), Failure> {
         },
         if r.errors > 0 {
             format!(
-                "; {} stopped with a kernel error (see points/*.json)",
+                "; {} stopped with a kernel error (see points/*.json; --retry-errors runs them again)",
                 r.errors
             )
         } else {
@@ -318,7 +325,10 @@ pub fn execute(
     let todo: Vec<usize> = mine
         .iter()
         .copied()
-        .filter(|&i| !is_finished(dir, &setups[i].0))
+        .filter(|&i| match finished_status(dir, &setups[i].0) {
+            None => true,
+            Some(status) => opt.retry_errors && status == "error",
+        })
         .collect();
     for &i in &mine {
         if !todo.contains(&i) {

@@ -238,6 +238,61 @@ fn bad_arguments_give_a_message_and_a_non_zero_exit() {
 }
 
 #[test]
+fn retry_errors_runs_again_only_the_points_that_stopped_with_an_error() {
+    let dir = scratch("retry");
+    let out = dir.join("sweep");
+    let o = out.to_str().unwrap();
+    // (0.5, 0.45) is past the hexagonal packing: the kernel refuses it, the other runs.
+    let args = [
+        "sweep",
+        "--w",
+        "6",
+        "--t-end",
+        "0.001",
+        "--vary",
+        "rho_l=0.5,0.1",
+        "--vary",
+        "rho_s=0.45",
+        "--quiet",
+        "--out",
+        o,
+    ];
+    let summary = common::stdout(&common::ok(&args));
+    assert!(
+        summary.contains("1 stopped with a kernel error"),
+        "{summary}"
+    );
+    assert!(summary.contains("--retry-errors"), "{summary}");
+    let points = out.join("points");
+    let failed = points.join("rho_l=0.5_rho_s=0.45.json");
+    let mut record = json(&failed);
+    assert_eq!(record["status"], "error");
+    let message = record["message"].as_str().unwrap().to_string();
+    assert!(message.contains("0.9069"), "{message}");
+    // Mark the error's record, so that a rerun of the point shows.
+    record["message"] = "marked".into();
+    fs::write(&failed, serde_json::to_vec(&record).unwrap()).unwrap();
+    let before = files(&points);
+
+    // A plain rerun skips both points.
+    let summary = common::stdout(&common::ok(&args));
+    assert!(summary.contains("ran 0 points, skipped 2"), "{summary}");
+    assert_eq!(files(&points), before);
+
+    // --retry-errors runs the failed point again and leaves the finished one alone.
+    let mut retry = args.to_vec();
+    retry.push("--retry-errors");
+    let summary = common::stdout(&common::ok(&retry));
+    assert!(summary.contains("ran 1 points, skipped 1"), "{summary}");
+    assert_eq!(json(&failed)["message"].as_str(), Some(message.as_str()));
+    let after = files(&points);
+    assert_eq!(
+        after["rho_l=0.1_rho_s=0.45.json"],
+        before["rho_l=0.1_rho_s=0.45.json"]
+    );
+}
+
+#[test]
 fn a_rerun_skips_finished_points_and_shards_merge_to_the_whole() {
     let dir = scratch("shards");
     let whole = dir.join("whole");
