@@ -242,8 +242,9 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     /// nearly monodisperse mixtures), shrink the particles and grow them back in small
     /// steps, relaxing at each size: slow growth lets the packing order locally and reach
     /// densities a quench cannot. Where that growth jams too, it is repeated from the
-    /// jammed packing, up to [`PlacementOptions::PASSES`] times in all; each pass has a budget of
-    /// `max_iterations`, the direct quench being part of the first.
+    /// jammed packing, [`PlacementOptions::PASSES`] passes at most, each with a budget of
+    /// `max_iterations` (the first pass's includes the direct quench). The report and the
+    /// failure count every iteration.
     fn relax_with_inflation(
         &mut self,
         rng: &mut SplitMix64,
@@ -251,70 +252,45 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
         max_move: f64,
         max_iterations: u32,
     ) -> Result<PlacementReport, Error> {
-        let direct_budget = max_iterations / 5;
-        let mut used = 0;
-        match self.relax(1.0, tolerance, max_move, direct_budget) {
-            Ok(report) => return Ok(report),
-            Err(Error::PlacementFailed { iterations, .. }) => used += iterations,
-            Err(e) => return Err(e),
-        }
-        let mut total = used;
-        let mut last_failure = Error::PlacementFailed {
-            max_overlap: f64::INFINITY,
-            tolerance,
-            iterations: used,
+        let direct = self.relax(1.0, tolerance, max_move, max_iterations / 5);
+        let mut spent = match (&direct, iterations(&direct)) {
+            (Err(_), Some(n)) => n,
+            _ => return direct,
         };
-        for _pass in 0..PlacementOptions::PASSES {
-            match self.grow(rng, tolerance, max_move, max_iterations, used) {
-                Ok(report) => {
-                    return Ok(PlacementReport {
-                        iterations: total + report.iterations,
-                        ..report
-                    })
-                }
-                Err(Error::PlacementFailed {
-                    max_overlap,
-                    iterations,
-                    ..
-                }) => {
-                    total += iterations;
-                    last_failure = Error::PlacementFailed {
-                        max_overlap,
-                        tolerance,
-                        iterations: total,
-                    };
-                }
-                Err(e) => return Err(e),
+        let mut budget = max_iterations - spent;
+        let mut pass = 1;
+        loop {
+            let result = self.grow(rng, tolerance, max_move, budget);
+            let Some(n) = iterations(&result) else {
+                return result;
+            };
+            spent += n;
+            if result.is_ok() || pass == PlacementOptions::PASSES {
+                return with_iterations(result, spent);
             }
-            used = 0;
+            pass += 1;
+            budget = max_iterations;
         }
-        Err(last_failure)
     }
 
-    /// One pass of the inflation schedule, with `max_iterations - used` iterations; the
-    /// report and the failure count the iterations of this pass only.
+    /// One pass of the inflation schedule within `budget` iterations: its outcome is that
+    /// of the last stage, at full size; the iterations counted are the whole pass's.
     fn grow(
         &mut self,
         rng: &mut SplitMix64,
         tolerance: f64,
         max_move: f64,
-        max_iterations: u32,
-        mut used: u32,
+        budget: u32,
     ) -> Result<PlacementReport, Error> {
-        let start = used;
-        let mut last_failure = Error::PlacementFailed {
-            max_overlap: f64::INFINITY,
-            tolerance,
-            iterations: 0,
-        };
-        for stage in 0..=INFLATION_STAGES {
+        let mut used = 0;
+        let mut stage = 0;
+        loop {
             let scale =
                 INFLATION_START + (1.0 - INFLATION_START) * stage as f64 / INFLATION_STAGES as f64;
-            let budget = (max_iterations - used) / (INFLATION_STAGES + 1 - stage);
             let stage_budget = if stage == INFLATION_STAGES {
-                max_iterations - used
+                budget - used
             } else {
-                budget
+                (budget - used) / (INFLATION_STAGES + 1 - stage)
             };
             // Shake: a random kick of up to JIGGLE of the smaller radius unjams the packing.
             let kick = JIGGLE * max_move * 10.0;
@@ -326,32 +302,16 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
                 }
             }
             self.nbr.invalidate();
-            match self.relax(scale, tolerance, max_move, stage_budget) {
-                Ok(report) => {
-                    used += report.iterations;
-                    if stage == INFLATION_STAGES {
-                        return Ok(PlacementReport {
-                            iterations: used - start,
-                            ..report
-                        });
-                    }
-                }
-                Err(Error::PlacementFailed {
-                    max_overlap,
-                    iterations,
-                    ..
-                }) => {
-                    used += iterations;
-                    last_failure = Error::PlacementFailed {
-                        max_overlap,
-                        tolerance,
-                        iterations: used - start,
-                    };
-                }
-                Err(e) => return Err(e),
+            let result = self.relax(scale, tolerance, max_move, stage_budget);
+            let Some(n) = iterations(&result) else {
+                return result;
+            };
+            used += n;
+            if stage == INFLATION_STAGES {
+                return with_iterations(result, used);
             }
+            stage += 1;
         }
-        Err(last_failure)
     }
 
     /// Harmonic overlap forces into `force`; returns the largest overlap (cm) and the
@@ -407,6 +367,39 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
 
 /// Fraction of the box the particles would cover: disc area over W^2 in 2D, total diameter
 /// over W in 1D.
+/// The iterations a relaxation ran, where it ended in a placement or in a placement's
+/// failure; None for any other error.
+fn iterations(result: &Result<PlacementReport, Error>) -> Option<u32> {
+    match result {
+        Ok(report) => Some(report.iterations),
+        Err(Error::PlacementFailed { iterations, .. }) => Some(*iterations),
+        Err(_) => None,
+    }
+}
+
+/// `result` with `iterations` as the count of iterations it reports.
+fn with_iterations(
+    result: Result<PlacementReport, Error>,
+    iterations: u32,
+) -> Result<PlacementReport, Error> {
+    match result {
+        Ok(report) => Ok(PlacementReport {
+            iterations,
+            ..report
+        }),
+        Err(Error::PlacementFailed {
+            max_overlap,
+            tolerance,
+            ..
+        }) => Err(Error::PlacementFailed {
+            max_overlap,
+            tolerance,
+            iterations,
+        }),
+        Err(e) => Err(e),
+    }
+}
+
 fn packing_fraction<const D: usize>(params: &Params, counts: Counts) -> f64 {
     let [l, s] = params.species;
     let w = params.box_size;

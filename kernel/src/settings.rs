@@ -28,7 +28,8 @@ impl PlacementOptions {
     /// fewer passes, so the passes after the first change only what used to fail. Near
     /// rho_L + rho_S = 0.85 with few S particles (the grid's (0.80, 0.05) and (0.75,
     /// 0.10)), one pass jammed just above the tolerance (overlap 0.0108-0.0109) for 46 of
-    /// 400 seeds at W = 20, and 6 passes placed all 400.
+    /// 400 seeds at W = 20, and 6 passes placed all 400 (at W = 10 they leave 4 of 40
+    /// failing, against 18 of 40 with one pass).
     pub const PASSES: u32 = 6;
 }
 
