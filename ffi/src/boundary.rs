@@ -93,6 +93,27 @@ pub(crate) unsafe fn run_read(
     unsafe { run_on(sys as *mut shaketray_system, f) }
 }
 
+/// Run a read on `sys` whose one value goes to `*out`. `out` is checked first, after the
+/// handle and before any work, so a NULL or misaligned `out` is the status whatever the
+/// read would have said.
+///
+/// # Safety
+/// As [`run_on`] for `sys`, and as [`put`] for `out`.
+pub(crate) unsafe fn read_into<T>(
+    sys: *const shaketray_system,
+    out: *mut T,
+    f: impl FnOnce(&mut dyn Engine) -> Result<T, Failure>,
+) -> Status {
+    // SAFETY: the contracts are `run_read`'s and `put`'s, which the caller keeps.
+    unsafe {
+        run_read(sys, |e| {
+            check_out(out, "out")?;
+            let value = f(e)?;
+            put(out, "out", value)
+        })
+    }
+}
+
 pub(crate) fn misaligned<T>(p: *const T) -> bool {
     (p as usize) % core::mem::align_of::<T>() != 0
 }

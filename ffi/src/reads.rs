@@ -285,15 +285,9 @@ pub unsafe extern "C" fn shaketray_order_parameter(
     m: u32,
     out: *mut f64,
 ) -> shaketray_status {
-    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
-    // promise for `out` (`put`'s).
-    unsafe {
-        run_read(sys, |e| {
-            check_out(out, "out")?;
-            let phi = e.order_parameter(m as usize)?;
-            put(out, "out", phi)
-        })
-    }
+    // SAFETY: the *handle* promise for `sys` and the *output* promise for `out`
+    // (`read_into`'s contract).
+    unsafe { read_into(sys, out, |e| Ok(e.order_parameter(m as usize)?)) }
 }
 
 /// The current spacing of the L particles along the 1D line, (x^L_last - x^L_first mod
@@ -307,15 +301,9 @@ pub unsafe extern "C" fn shaketray_large_spacing(
     sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
-    // promise for `out` (`put`'s).
-    unsafe {
-        run_read(sys, |e| {
-            check_out(out, "out")?;
-            let v = e.large_spacing()?;
-            put(out, "out", v)
-        })
-    }
+    // SAFETY: the *handle* promise for `sys` and the *output* promise for `out`
+    // (`read_into`'s contract).
+    unsafe { read_into(sys, out, |e| Ok(e.large_spacing()?)) }
 }
 
 /// x_ave^L (Eq. 8), in cm, into `*out`: the mean L spacing over the steps of the window
@@ -332,15 +320,9 @@ pub unsafe extern "C" fn shaketray_mean_large_spacing(
     sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
-    // promise for `out` (`put`'s).
-    unsafe {
-        run_read(sys, |e| {
-            check_out(out, "out")?;
-            let v = meter_value(e, "x_ave^L", |mean, _| mean)?;
-            put(out, "out", v)
-        })
-    }
+    // SAFETY: the *handle* promise for `sys` and the *output* promise for `out`
+    // (`read_into`'s contract).
+    unsafe { read_into(sys, out, |e| meter_value(e, "x_ave^L", |mean, _| mean)) }
 }
 
 /// The MSD of the L particles relative to their centre of mass, in cm^2, averaged over
@@ -353,15 +335,9 @@ pub unsafe extern "C" fn shaketray_msd(
     sys: *const shaketray_system,
     out: *mut f64,
 ) -> shaketray_status {
-    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
-    // promise for `out` (`put`'s).
-    unsafe {
-        run_read(sys, |e| {
-            check_out(out, "out")?;
-            let v = meter_value(e, "the MSD", |_, msd| msd)?;
-            put(out, "out", v)
-        })
-    }
+    // SAFETY: the *handle* promise for `sys` and the *output* promise for `out`
+    // (`read_into`'s contract).
+    unsafe { read_into(sys, out, |e| meter_value(e, "the MSD", |_, msd| msd)) }
 }
 
 /// The 64-bit state hash (FNV-1a over the canonical state: parameters, step count, and
@@ -376,7 +352,7 @@ pub unsafe extern "C" fn shaketray_state_hash(
     sys: *const shaketray_system,
     out: *mut u64,
 ) -> shaketray_status {
-    // SAFETY: the *handle* promise for `sys` (`run_read`'s contract) and the *output*
-    // promise for `out` (`put`'s).
-    unsafe { run_read(sys, |e| put(out, "out", e.state_hash())) }
+    // SAFETY: the *handle* promise for `sys` and the *output* promise for `out`
+    // (`read_into`'s contract).
+    unsafe { read_into(sys, out, |e| Ok(e.state_hash())) }
 }

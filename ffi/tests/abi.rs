@@ -339,6 +339,16 @@ fn null_pointers_and_bad_handles_give_statuses() {
             shaketray_order_parameter(sys.0, 40, null_mut()),
             St::NullPointer
         );
+        // A NULL `out` is reported before the read's own objection (M = 0; a 1D
+        // observable of a 2D system).
+        assert_eq!(
+            shaketray_order_parameter(sys.0, 0, null_mut()),
+            St::NullPointer
+        );
+        assert_eq!(shaketray_large_spacing(sys.0, null_mut()), St::NullPointer);
+        assert_eq!(shaketray_msd(sys.0, null_mut()), St::NullPointer);
+        let mut v = 0.0;
+        assert_eq!(shaketray_msd(sys.0, &mut v), St::WrongDimension);
         assert_eq!(
             shaketray_copy_positions(sys.0, null_mut(), 5, null_mut()),
             St::NullPointer
