@@ -144,10 +144,11 @@ struct FigureRecord {
     wall_time_s: f64,
 }
 
-/// A whole 200 s run's cost per particle-step on one core, averaged over the paper's grids:
-/// 12.6 ns for the default case, 6-20 ns across the first Fig. 2 points of the full-protocol
-/// sweep (docs/performance.md, docs/reproduction.md), more at the densest points.
-const NS_PER_PARTICLE_STEP: f64 = 18.0;
+/// A whole 200 s run's cost per particle-step on one core, with a point on each core: the
+/// last quarter of the full-protocol Fig. 2 sweep averaged 20.3 ns (7.0-28.3 ns a point)
+/// on two otherwise idle cores (docs/reproduction.md); the default case alone, 12.6 ns
+/// (docs/performance.md).
+const NS_PER_PARTICLE_STEP: f64 = 20.0;
 
 pub fn command(a: &PaperArgs) -> Result<(), Failure> {
     let jobs = match a.jobs {
