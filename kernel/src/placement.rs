@@ -365,8 +365,6 @@ impl<const D: usize, const N: usize, const G: usize, const P: usize> System<D, N
     }
 }
 
-/// Fraction of the box the particles would cover: disc area over W^2 in 2D, total diameter
-/// over W in 1D.
 /// The iterations a relaxation ran, where it ended in a placement or in a placement's
 /// failure; None for any other error.
 fn iterations(result: &Result<PlacementReport, Error>) -> Option<u32> {
@@ -400,6 +398,8 @@ fn with_iterations(
     }
 }
 
+/// Fraction of the box the particles would cover: disc area over W^2 in 2D, total diameter
+/// over W in 1D.
 fn packing_fraction<const D: usize>(params: &Params, counts: Counts) -> f64 {
     let [l, s] = params.species;
     let w = params.box_size;
