@@ -104,6 +104,8 @@ const fn decimal(digits: &str) -> u32 {
 /// Largest number of particles a system can hold, in 1D and in 2D.
 pub const SHAKETRAY_MAX_PARTICLES: usize = 262_144;
 const _: () = assert!(SHAKETRAY_MAX_PARTICLES == tiers::MAX_PARTICLES);
+// The header's `placement_max_iterations` says "up to 6 passes": the kernel's count.
+const _: () = assert!(PlacementOptions::PASSES == 6);
 
 /// Species code of a large, heavy particle (L) in species arrays and in `species[]`.
 pub const SHAKETRAY_SPECIES_LARGE: u8 = 0;
