@@ -144,11 +144,12 @@ struct FigureRecord {
     wall_time_s: f64,
 }
 
-/// A whole 200 s run's cost per particle-step on one core, with a point on each core: the
-/// last quarter of the full-protocol Fig. 2 sweep averaged 20.3 ns (7.0-28.3 ns a point)
-/// on two otherwise idle cores (docs/reproduction.md); the default case alone, 12.6 ns
-/// (docs/performance.md).
-const NS_PER_PARTICLE_STEP: f64 = 20.0;
+/// A whole 200 s run's cost per particle-step on one core, with a point on each core, over
+/// both phase diagrams: on two otherwise idle cores the last quarter of the full-protocol
+/// Fig. 2 sweep averaged 20.3 ns (7.0-28.3 ns a point) and the last fifth of Fig. 3 13.3 ns;
+/// weighted by the figures' particle-steps (8.3e11 and 1.0e12), 16.5 ns
+/// (docs/reproduction.md). The default case alone: 12.6 ns (docs/performance.md).
+const NS_PER_PARTICLE_STEP: f64 = 17.0;
 
 pub fn command(a: &PaperArgs) -> Result<(), Failure> {
     let jobs = match a.jobs {
